@@ -1,0 +1,12 @@
+//! post-opt: a re-implementation of NASA's POST (Program to Optimize Simulated
+//! Trajectories). A multi-phase 3-DoF point-mass launch-vehicle simulator
+//! ([`sim`]) over physical models ([`models`]), driven by problem files
+//! ([`problem`]); [`report`] turns runs into tables, JSON and CSV.
+
+pub mod models;
+pub mod problem;
+pub mod report;
+pub mod sim;
+
+pub use problem::{InputError, Problem};
+pub use sim::{Run, RunOptions, RunStatus, SimError, Simulator};

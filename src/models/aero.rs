@@ -1,0 +1,188 @@
+//! Aerodynamic coefficient tables (0 to 3 dimensions in any state variable,
+//! linear interpolation, clamped at the edges) and the vehicle's coefficient set.
+
+use crate::sim::vars::Var;
+
+/// Index `i` and weight `w` so that x ≈ xs[i] + w (xs[i+1] − xs[i]), clamped to
+/// the table (w ∈ [0, 1]). `xs` is strictly increasing; a single point gives (0, 0).
+#[inline]
+pub fn bracket(xs: &[f64], x: f64) -> (usize, f64) {
+    let n = xs.len();
+    if n < 2 || x <= xs[0] || x.is_nan() {
+        return (0, 0.0);
+    }
+    if x >= xs[n - 1] {
+        return (n - 2, 1.0);
+    }
+    // partition_point: first index with xs[k] > x; x lies in [xs[k-1], xs[k]).
+    let k = xs.partition_point(|&b| b <= x);
+    let i = k - 1;
+    (i, (x - xs[i]) / (xs[i + 1] - xs[i]))
+}
+
+/// One table axis: the state variable it is indexed by and its breakpoints (SI).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axis {
+    pub var: Var,
+    pub breakpoints: Vec<f64>,
+}
+
+/// A coefficient table; `data` is row-major over the axes (first axis slowest).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Table {
+    pub axes: Vec<Axis>,
+    pub data: Vec<f64>,
+}
+
+impl Table {
+    /// A constant coefficient.
+    pub fn constant(value: f64) -> Self {
+        Table {
+            axes: Vec::new(),
+            data: vec![value],
+        }
+    }
+
+    /// Interpolated value; `value_of` gives the current value of an axis variable.
+    #[inline]
+    pub fn eval(&self, value_of: impl Fn(Var) -> f64) -> f64 {
+        match self.axes.len() {
+            0 => self.data[0],
+            1 => {
+                let a = &self.axes[0].breakpoints;
+                let (i, w) = bracket(a, value_of(self.axes[0].var));
+                if a.len() == 1 {
+                    self.data[0]
+                } else {
+                    self.data[i] * (1.0 - w) + self.data[i + 1] * w
+                }
+            }
+            _ => {
+                // General multilinear interpolation over up to 3 axes.
+                let mut idx = [0usize; 3];
+                let mut wts = [0.0f64; 3];
+                let mut stride = [0usize; 3];
+                let d = self.axes.len();
+                let mut s = 1;
+                for k in (0..d).rev() {
+                    stride[k] = s;
+                    s *= self.axes[k].breakpoints.len();
+                    let (i, w) = bracket(&self.axes[k].breakpoints, value_of(self.axes[k].var));
+                    idx[k] = i;
+                    wts[k] = if self.axes[k].breakpoints.len() == 1 {
+                        0.0
+                    } else {
+                        w
+                    };
+                }
+                let mut sum = 0.0;
+                for corner in 0..(1usize << d) {
+                    let mut weight = 1.0;
+                    let mut off = 0;
+                    for k in 0..d {
+                        let up = (corner >> k) & 1 == 1;
+                        if up && wts[k] == 0.0 {
+                            weight = 0.0;
+                            break;
+                        }
+                        weight *= if up { wts[k] } else { 1.0 - wts[k] };
+                        off += (idx[k] + usize::from(up)) * stride[k];
+                    }
+                    if weight != 0.0 {
+                        sum += weight * self.data[off];
+                    }
+                }
+                sum
+            }
+        }
+    }
+
+    /// The state variables this table reads.
+    pub fn vars(&self) -> impl Iterator<Item = Var> + '_ {
+        self.axes.iter().map(|a| a.var)
+    }
+}
+
+/// How the vehicle's force coefficients are given.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Coefficients {
+    /// Drag, lift and side force (wind axes), rotated to body axes by α.
+    LiftDrag { cd: Table, cl: Table, cy: Table },
+    /// Axial, normal and side force directly in body axes.
+    AxialNormal { ca: Table, cn: Table, cy: Table },
+}
+
+impl Coefficients {
+    /// No aerodynamic force.
+    pub fn zero() -> Self {
+        Coefficients::LiftDrag {
+            cd: Table::constant(0.0),
+            cl: Table::constant(0.0),
+            cy: Table::constant(0.0),
+        }
+    }
+
+    /// (C_A, C_N, C_Y, C_D, C_L) at angle of attack `alpha_rad`.
+    #[inline]
+    pub fn body(&self, alpha_rad: f64, value_of: impl Fn(Var) -> f64 + Copy) -> [f64; 5] {
+        let (sa, ca_) = alpha_rad.sin_cos();
+        match self {
+            Coefficients::LiftDrag { cd, cl, cy } => {
+                let d = cd.eval(value_of);
+                let l = cl.eval(value_of);
+                [d * ca_ - l * sa, d * sa + l * ca_, cy.eval(value_of), d, l]
+            }
+            Coefficients::AxialNormal { ca, cn, cy } => {
+                let a = ca.eval(value_of);
+                let n = cn.eval(value_of);
+                [a, n, cy.eval(value_of), a * ca_ + n * sa, n * ca_ - a * sa]
+            }
+        }
+    }
+
+    /// All tables, for dependency checks.
+    pub fn tables(&self) -> [&Table; 3] {
+        match self {
+            Coefficients::LiftDrag { cd, cl, cy } => [cd, cl, cy],
+            Coefficients::AxialNormal { ca, cn, cy } => [ca, cn, cy],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bracket_clamps_and_interpolates() {
+        let xs = [0.0, 1.0, 3.0];
+        assert_eq!(bracket(&xs, -1.0), (0, 0.0));
+        assert_eq!(bracket(&xs, 5.0), (1, 1.0));
+        let (i, w) = bracket(&xs, 2.0);
+        assert_eq!(i, 1);
+        assert!((w - 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn bilinear_matches_hand_value() {
+        let t = Table {
+            axes: vec![
+                Axis {
+                    var: Var::AlphaDeg,
+                    breakpoints: vec![0.0, 1.0],
+                },
+                Axis {
+                    var: Var::Mach,
+                    breakpoints: vec![0.0, 2.0, 4.0],
+                },
+            ],
+            data: vec![1.0, 2.0, 3.0, 10.0, 20.0, 30.0],
+        };
+        let v = t.eval(|var| if var == Var::AlphaDeg { 0.25 } else { 3.0 });
+        // row 0 at mach 3: 2.5; row 1: 25; alpha 0.25 → 2.5 + 0.25*22.5
+        assert!((v - 8.125).abs() < 1e-12, "{v}");
+        // clamped beyond the last Mach
+        let v = t.eval(|var| if var == Var::AlphaDeg { 1.0 } else { 9.0 });
+        assert!((v - 30.0).abs() < 1e-12);
+    }
+}

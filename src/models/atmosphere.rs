@@ -1,0 +1,276 @@
+//! Atmosphere models: the 1962 U.S. Standard Atmosphere, a user table, or none.
+//! All take geometric altitude above the spheroid and return temperature,
+//! pressure, density and speed of sound.
+
+/// Standard gravity, m/s².
+pub const G0_MPS2: f64 = 9.806_65;
+/// Universal gas constant of the 1962 standard, J/(kmol·K).
+pub const R_STAR: f64 = 8_314.32;
+/// Sea-level molecular weight of air, kg/kmol.
+pub const M0: f64 = 28.964_4;
+/// Specific gas constant of air, J/(kg·K).
+pub const R_AIR: f64 = R_STAR / M0;
+/// Ratio of specific heats.
+pub const GAMMA_AIR: f64 = 1.4;
+
+/// Atmospheric state at a point.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AtmState {
+    pub temperature_k: f64,
+    pub pressure_pa: f64,
+    pub density_kgpm3: f64,
+    pub speed_of_sound_mps: f64,
+}
+
+impl AtmState {
+    const VACUUM: AtmState = AtmState {
+        temperature_k: 0.0,
+        pressure_pa: 0.0,
+        density_kgpm3: 0.0,
+        speed_of_sound_mps: 0.0,
+    };
+}
+
+/// One layer with a linear temperature law; `base` is geopotential altitude for
+/// the lower atmosphere and geometric altitude above 90 km.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Layer {
+    base_m: f64,
+    base_temperature_k: f64,
+    lapse_kpm: f64,
+    base_pressure_pa: f64,
+}
+
+/// Lower atmosphere: geopotential base (m), lapse rate (K/m).
+const LOWER: [(f64, f64); 8] = [
+    (0.0, -6.5e-3),
+    (11_000.0, 0.0),
+    (20_000.0, 1.0e-3),
+    (32_000.0, 2.8e-3),
+    (47_000.0, 0.0),
+    (52_000.0, -2.0e-3),
+    (61_000.0, -4.0e-3),
+    (79_000.0, 0.0),
+];
+/// Upper atmosphere (geometric base in m, molecular-scale temperature gradient K/m).
+const UPPER: [(f64, f64); 14] = [
+    (90_000.0, 3.0e-3),
+    (100_000.0, 5.0e-3),
+    (110_000.0, 10.0e-3),
+    (120_000.0, 20.0e-3),
+    (150_000.0, 15.0e-3),
+    (160_000.0, 10.0e-3),
+    (170_000.0, 7.0e-3),
+    (190_000.0, 5.0e-3),
+    (230_000.0, 4.0e-3),
+    (300_000.0, 3.3e-3),
+    (400_000.0, 2.6e-3),
+    (500_000.0, 1.7e-3),
+    (600_000.0, 1.1e-3),
+    (700_000.0, 1.1e-3),
+];
+
+/// The 1962 U.S. Standard Atmosphere, to 700 km (extrapolated beyond).
+///
+/// Below 90 km geometric the layers are linear in geopotential altitude
+/// H = r0·Z/(r0 + Z); above, the molecular-scale temperature is linear in
+/// geometric altitude and pressure follows hydrostatics with inverse-square
+/// gravity (closed form). `r0_m` is the radius used for geopotential altitude:
+/// the standard's 6,356,766 m, or the planet's mean radius as POST uses.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Us1962 {
+    r0_m: f64,
+    lower: [Layer; 8],
+    upper: [Layer; 14],
+    /// Geopotential altitude of the 90 km junction.
+    junction_h_m: f64,
+}
+
+impl Us1962 {
+    /// Standard's own geopotential radius.
+    pub const STANDARD_R0_M: f64 = 6_356_766.0;
+
+    /// Builds the layer table (base pressures precomputed).
+    pub fn new(r0_m: f64) -> Self {
+        let mut lower = [Layer {
+            base_m: 0.0,
+            base_temperature_k: 288.15,
+            lapse_kpm: 0.0,
+            base_pressure_pa: 101_325.0,
+        }; 8];
+        for i in 0..LOWER.len() {
+            lower[i].base_m = LOWER[i].0;
+            lower[i].lapse_kpm = LOWER[i].1;
+            if i > 0 {
+                let prev = lower[i - 1];
+                let (t, p) = lower_layer(&prev, lower[i].base_m);
+                lower[i].base_temperature_k = t;
+                lower[i].base_pressure_pa = p;
+            }
+        }
+        let junction_h_m = r0_m * UPPER[0].0 / (r0_m + UPPER[0].0);
+        let (t90, p90) = lower_layer(&lower[7], junction_h_m);
+        let mut upper = [Layer {
+            base_m: 0.0,
+            base_temperature_k: t90,
+            lapse_kpm: 0.0,
+            base_pressure_pa: p90,
+        }; 14];
+        for i in 0..UPPER.len() {
+            upper[i].base_m = UPPER[i].0;
+            upper[i].lapse_kpm = UPPER[i].1;
+            if i > 0 {
+                let prev = upper[i - 1];
+                let (t, p) = upper_layer(&prev, r0_m, upper[i].base_m);
+                upper[i].base_temperature_k = t;
+                upper[i].base_pressure_pa = p;
+            }
+        }
+        Us1962 {
+            r0_m,
+            lower,
+            upper,
+            junction_h_m,
+        }
+    }
+
+    /// Geopotential altitude (m) of a geometric altitude (m).
+    pub fn geopotential_m(&self, z_m: f64) -> f64 {
+        self.r0_m * z_m / (self.r0_m + z_m)
+    }
+
+    /// State at geometric altitude `z_m`.
+    pub fn at(&self, z_m: f64) -> AtmState {
+        let (t, p) = if z_m < UPPER[0].0 {
+            let h = self.geopotential_m(z_m).min(self.junction_h_m);
+            let i = self.lower.iter().rposition(|l| h >= l.base_m).unwrap_or(0);
+            lower_layer(&self.lower[i], h)
+        } else {
+            let i = self
+                .upper
+                .iter()
+                .rposition(|l| z_m >= l.base_m)
+                .unwrap_or(0);
+            upper_layer(&self.upper[i], self.r0_m, z_m)
+        };
+        state_from_tp(t, p)
+    }
+}
+
+fn state_from_tp(t: f64, p: f64) -> AtmState {
+    AtmState {
+        temperature_k: t,
+        pressure_pa: p,
+        density_kgpm3: p / (R_AIR * t),
+        speed_of_sound_mps: (GAMMA_AIR * R_AIR * t).sqrt(),
+    }
+}
+
+/// Temperature and pressure at geopotential `h` in a geopotential layer.
+fn lower_layer(l: &Layer, h: f64) -> (f64, f64) {
+    let dh = h - l.base_m;
+    if l.lapse_kpm == 0.0 {
+        let t = l.base_temperature_k;
+        (t, l.base_pressure_pa * (-G0_MPS2 * dh / (R_AIR * t)).exp())
+    } else {
+        let t = (l.base_temperature_k + l.lapse_kpm * dh).max(1.0);
+        let p =
+            l.base_pressure_pa * (t / l.base_temperature_k).powf(-G0_MPS2 / (R_AIR * l.lapse_kpm));
+        (t, p)
+    }
+}
+
+/// Temperature and pressure at geometric `z` in a layer linear in geometric
+/// altitude, with g = g0 (r0/(r0 + z))².
+fn upper_layer(l: &Layer, r0: f64, z: f64) -> (f64, f64) {
+    let lapse = l.lapse_kpm;
+    let t = l.base_temperature_k + lapse * (z - l.base_m);
+    let u = r0 + z;
+    let ub = r0 + l.base_m;
+    let k = G0_MPS2 * r0 * r0 / R_AIR;
+    let integral = if lapse == 0.0 {
+        (1.0 / ub - 1.0 / u) / t
+    } else {
+        let c = l.base_temperature_k - lapse * ub;
+        let f = |uu: f64, tt: f64| lapse / (c * c) * (tt / uu).ln() - 1.0 / (c * uu);
+        f(u, t) - f(ub, l.base_temperature_k)
+    };
+    (t, l.base_pressure_pa * (-k * integral).exp())
+}
+
+/// Tabulated atmosphere: temperature linear, pressure and density log-linear in
+/// geometric altitude, clamped at the ends.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AtmTable {
+    pub altitude_m: Vec<f64>,
+    pub temperature_k: Vec<f64>,
+    pub ln_pressure: Vec<f64>,
+    pub ln_density: Vec<f64>,
+}
+
+impl AtmTable {
+    /// State at geometric altitude `z_m`.
+    pub fn at(&self, z_m: f64) -> AtmState {
+        let (i, w) = crate::models::aero::bracket(&self.altitude_m, z_m);
+        let lerp = |v: &[f64]| {
+            if v.len() == 1 {
+                v[0]
+            } else {
+                v[i] + w * (v[i + 1] - v[i])
+            }
+        };
+        let t = lerp(&self.temperature_k);
+        AtmState {
+            temperature_k: t,
+            pressure_pa: lerp(&self.ln_pressure).exp(),
+            density_kgpm3: lerp(&self.ln_density).exp(),
+            speed_of_sound_mps: (GAMMA_AIR * R_AIR * t.max(0.0)).sqrt(),
+        }
+    }
+}
+
+/// Atmosphere selection.
+#[derive(Clone, Debug, PartialEq)]
+#[allow(clippy::large_enum_variant)] // one per simulator, never moved in the loop
+pub enum Atmosphere {
+    /// Vacuum: no pressure, no density, no aerodynamic force.
+    None,
+    Us1962(Us1962),
+    Table(AtmTable),
+}
+
+impl Atmosphere {
+    /// State at geometric altitude `z_m`.
+    #[inline]
+    pub fn at(&self, z_m: f64) -> AtmState {
+        match self {
+            Atmosphere::None => AtmState::VACUUM,
+            Atmosphere::Us1962(a) => a.at(z_m),
+            Atmosphere::Table(t) => t.at(z_m),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn continuous_at_layer_bases() {
+        let a = Us1962::new(Us1962::STANDARD_R0_M);
+        for z in [
+            11_019.0, 20_063.0, 32_162.0, 47_350.0, 90_000.0, 100_000.0, 150_000.0,
+        ] {
+            let lo = a.at(z - 1e-6);
+            let hi = a.at(z + 1e-6);
+            assert!(
+                (lo.temperature_k - hi.temperature_k).abs() < 1e-5,
+                "T at {z}"
+            );
+            assert!(
+                (lo.pressure_pa / hi.pressure_pa - 1.0).abs() < 1e-8,
+                "p at {z}"
+            );
+        }
+    }
+}

@@ -1,0 +1,184 @@
+//! Propulsion: engines with pressure-corrected thrust, the vehicle (stage) that
+//! carries them, and the maximum-sensed-acceleration autothrottle.
+
+use nalgebra::Vector3;
+
+use super::aero::Coefficients;
+use super::atmosphere::G0_MPS2;
+
+/// One engine, fixed in the body frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Engine {
+    pub thrust_vac_n: f64,
+    pub isp_vac_s: f64,
+    pub exit_area_m2: f64,
+    pub incidence_pitch_rad: f64,
+    pub incidence_yaw_rad: f64,
+}
+
+impl Engine {
+    /// Thrust direction in body axes: (cos ip cos iy, sin iy, cos iy sin ip).
+    pub fn direction_body(&self) -> Vector3<f64> {
+        let (sp, cp) = self.incidence_pitch_rad.sin_cos();
+        let (sy, cy) = self.incidence_yaw_rad.sin_cos();
+        Vector3::new(cp * cy, sy, cy * sp)
+    }
+
+    /// Mass flow at full throttle, kg/s.
+    pub fn mass_flow_kgps(&self) -> f64 {
+        self.thrust_vac_n / (self.isp_vac_s * G0_MPS2)
+    }
+}
+
+/// A vehicle configuration (one stage stack): masses, reference area, engines, aerodynamics.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vehicle {
+    pub name: String,
+    pub structure_mass_kg: f64,
+    pub propellant_mass_kg: f64,
+    pub reference_area_m2: f64,
+    pub engines: Vec<Engine>,
+    pub aero: Coefficients,
+}
+
+/// Engine data pre-summed for the integration loop.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PropulsionSet {
+    /// Per engine: vacuum thrust vector (N) and exit-area vector (m²) in body axes.
+    engines: Vec<(Vector3<f64>, Vector3<f64>, f64, f64)>,
+    vac_body_n: Vector3<f64>,
+    exit_body_m2: Vector3<f64>,
+    mass_flow_full_kgps: f64,
+}
+
+/// Thrust at one instant.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ThrustState {
+    pub throttle: f64,
+    pub thrust_body_n: Vector3<f64>,
+    pub mass_flow_kgps: f64,
+}
+
+impl PropulsionSet {
+    /// Pre-sums the engines of a vehicle.
+    pub fn new(engines: &[Engine]) -> Self {
+        let mut set = PropulsionSet {
+            engines: Vec::with_capacity(engines.len()),
+            vac_body_n: Vector3::zeros(),
+            exit_body_m2: Vector3::zeros(),
+            mass_flow_full_kgps: 0.0,
+        };
+        for e in engines {
+            let d = e.direction_body();
+            set.engines.push((
+                d * e.thrust_vac_n,
+                d * e.exit_area_m2,
+                e.thrust_vac_n,
+                e.exit_area_m2,
+            ));
+            set.vac_body_n += d * e.thrust_vac_n;
+            set.exit_body_m2 += d * e.exit_area_m2;
+            set.mass_flow_full_kgps += e.mass_flow_kgps();
+        }
+        set
+    }
+
+    /// True when there is at least one engine.
+    pub fn has_engines(&self) -> bool {
+        !self.engines.is_empty()
+    }
+
+    /// Thrust at throttle `eta` and ambient pressure; an engine whose back-pressure
+    /// loss exceeds its thrust gives none (never negative thrust).
+    #[inline]
+    pub fn thrust(&self, eta: f64, pressure_pa: f64) -> ThrustState {
+        if eta <= 0.0 || self.engines.is_empty() {
+            return ThrustState::default();
+        }
+        let all_positive = self
+            .engines
+            .iter()
+            .all(|&(_, _, t, a)| eta * t > a * pressure_pa);
+        let thrust_body_n = if all_positive {
+            self.vac_body_n * eta - self.exit_body_m2 * pressure_pa
+        } else {
+            let mut sum = Vector3::zeros();
+            for &(vac, exit, t, a) in &self.engines {
+                if eta * t > a * pressure_pa {
+                    sum += vac * eta - exit * pressure_pa;
+                }
+            }
+            sum
+        };
+        ThrustState {
+            throttle: eta,
+            thrust_body_n,
+            mass_flow_kgps: eta * self.mass_flow_full_kgps,
+        }
+    }
+
+    /// Largest throttle in [0, `eta_max`] that keeps |thrust + aero|/m ≤ `a_max`.
+    /// Solves |η·a + b| = a_max with a = Σ T_vac û / m and b = (F_aero − p Σ A_e û)/m.
+    #[inline]
+    pub fn limited_throttle(
+        &self,
+        eta_max: f64,
+        a_max_mps2: f64,
+        aero_body_n: &Vector3<f64>,
+        pressure_pa: f64,
+        mass_kg: f64,
+    ) -> f64 {
+        let a = self.vac_body_n / mass_kg;
+        let b = (aero_body_n - self.exit_body_m2 * pressure_pa) / mass_kg;
+        if (a * eta_max + b).norm() <= a_max_mps2 {
+            return eta_max;
+        }
+        let aa = a.norm_squared();
+        if aa == 0.0 {
+            return eta_max;
+        }
+        let ab = a.dot(&b);
+        let disc = ab * ab - aa * (b.norm_squared() - a_max_mps2 * a_max_mps2);
+        if disc < 0.0 {
+            return 0.0;
+        }
+        ((-ab + disc.sqrt()) / aa).clamp(0.0, eta_max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn engine() -> Engine {
+        Engine {
+            thrust_vac_n: 1.0e6,
+            isp_vac_s: 300.0,
+            exit_area_m2: 1.0,
+            incidence_pitch_rad: 0.0,
+            incidence_yaw_rad: 0.0,
+        }
+    }
+
+    #[test]
+    fn thrust_is_pressure_corrected_and_never_negative() {
+        let s = PropulsionSet::new(&[engine()]);
+        let t = s.thrust(1.0, 1.0e5);
+        assert!((t.thrust_body_n.x - 9.0e5).abs() < 1e-6);
+        assert!((t.mass_flow_kgps - 1.0e6 / (300.0 * G0_MPS2)).abs() < 1e-9);
+        let t = s.thrust(0.05, 1.0e5);
+        assert_eq!(t.thrust_body_n.x, 0.0);
+    }
+
+    #[test]
+    fn autothrottle_hits_the_limit() {
+        let s = PropulsionSet::new(&[engine()]);
+        let aero = Vector3::new(-2.0e4, 0.0, -5.0e3);
+        let m = 2.0e4;
+        let eta = s.limited_throttle(1.0, 30.0, &aero, 10.0, m);
+        let th = s.thrust(eta, 10.0);
+        let sensed = (th.thrust_body_n + aero) / m;
+        assert!(eta < 1.0 && eta > 0.0);
+        assert!((sensed.norm() - 30.0).abs() < 1e-9, "{}", sensed.norm());
+    }
+}

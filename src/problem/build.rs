@@ -1,0 +1,662 @@
+//! From a parsed [`ProblemFile`] to a validated [`Problem`]: presets filled
+//! in, phases inheriting from their predecessors, names resolved, units
+//! converted to SI and radians, and every error located in the file.
+
+use super::error::{InputError, KeyPath, Location, locate_toml, suggest};
+use super::file::*;
+use super::{Direction, EndCondition, Integrator, Launch, Phase, Problem, Wind};
+use crate::models::aero::{Axis, Coefficients, Table};
+use crate::models::atmosphere::{AtmTable, Atmosphere, Us1962};
+use crate::models::planet::{Gravity, Planet};
+use crate::models::propulsion::{Engine, Vehicle};
+use crate::sim::steering::{AnglePoly, Steering, SteeringMode};
+use crate::sim::vars::{Level, Var};
+
+/// Default maximum phase duration, s.
+pub const DEFAULT_MAX_DURATION_S: f64 = 86_400.0;
+/// Default relative tolerance of the adaptive integrator.
+pub const DEFAULT_TOLERANCE: f64 = 1e-10;
+
+/// Parses and builds a TOML problem. Returns the file struct too (the optimizer edits it).
+pub fn parse_toml(name: &str, text: &str) -> Result<(Problem, ProblemFile), InputError> {
+    let file: ProblemFile = toml::from_str(text).map_err(|e| InputError::Syntax {
+        path: name.to_string(),
+        at: e
+            .span()
+            .map(|s| Location::of_offset(text, s.start))
+            .unwrap_or_default(),
+        message: e.message().trim().to_string(),
+    })?;
+    let problem = Builder { name, text }.build(&file)?;
+    Ok((problem, file))
+}
+
+/// Builds a problem from a file struct; `text` (may be empty) locates errors.
+pub fn build(name: &str, text: &str, file: &ProblemFile) -> Result<Problem, InputError> {
+    Builder { name, text }.build(file)
+}
+
+struct Builder<'a> {
+    name: &'a str,
+    text: &'a str,
+}
+
+fn root() -> KeyPath {
+    KeyPath::default()
+}
+
+impl Builder<'_> {
+    fn err(&self, path: &KeyPath, message: impl Into<String>) -> InputError {
+        InputError::Invalid {
+            path: self.name.to_string(),
+            at: if self.text.is_empty() {
+                Location::default()
+            } else {
+                locate_toml(self.text, path)
+            },
+            key: path.to_string(),
+            message: message.into(),
+        }
+    }
+
+    fn check(&self, ok: bool, path: &KeyPath, message: &str) -> Result<(), InputError> {
+        if ok {
+            Ok(())
+        } else {
+            Err(self.err(path, message))
+        }
+    }
+
+    fn finite(&self, x: f64, path: &KeyPath) -> Result<f64, InputError> {
+        self.check(x.is_finite(), path, "must be a finite number")?;
+        Ok(x)
+    }
+
+    fn positive(&self, x: f64, path: &KeyPath) -> Result<f64, InputError> {
+        self.check(
+            x.is_finite() && x > 0.0,
+            path,
+            &format!("must be positive (got {x})"),
+        )?;
+        Ok(x)
+    }
+
+    fn non_negative(&self, x: f64, path: &KeyPath) -> Result<f64, InputError> {
+        self.check(
+            x.is_finite() && x >= 0.0,
+            path,
+            &format!("must be zero or positive (got {x})"),
+        )?;
+        Ok(x)
+    }
+
+    fn var(
+        &self,
+        key: &str,
+        path: &KeyPath,
+        max_level: Level,
+        why: &str,
+    ) -> Result<Var, InputError> {
+        let Some(v) = Var::from_key(key) else {
+            let hint = suggest(key, Var::ALL.iter().map(|v| v.key()))
+                .map(|s| format!(" (did you mean '{s}'?)"))
+                .unwrap_or_default();
+            return Err(self.err(path, format!("unknown state variable '{key}'{hint}")));
+        };
+        if v.level() > max_level {
+            return Err(self.err(path, format!("'{key}' cannot be used {why}")));
+        }
+        Ok(v)
+    }
+
+    fn increasing(&self, xs: &[f64], path: &KeyPath) -> Result<(), InputError> {
+        self.check(!xs.is_empty(), path, "needs at least one value")?;
+        for x in xs {
+            self.finite(*x, path)?;
+        }
+        self.check(
+            xs.windows(2).all(|w| w[1] > w[0]),
+            path,
+            "values must be strictly increasing",
+        )
+    }
+
+    fn build(&self, f: &ProblemFile) -> Result<Problem, InputError> {
+        let planet = self.planet(&f.planet)?;
+        let (atmosphere, wind) = self.atmosphere(&f.atmosphere, &planet)?;
+        let lp = root().key("launch");
+        let launch = Launch {
+            latitude_rad: {
+                let lat = self.finite(f.launch.latitude_deg, &lp.key("latitude_deg"))?;
+                self.check(
+                    lat.abs() <= 90.0,
+                    &lp.key("latitude_deg"),
+                    "must be within [-90, 90]",
+                )?;
+                lat.to_radians()
+            },
+            longitude_rad: self
+                .finite(f.launch.longitude_deg, &lp.key("longitude_deg"))?
+                .to_radians(),
+            altitude_m: self.finite(f.launch.altitude_m, &lp.key("altitude_m"))?,
+            azimuth_rad: self
+                .finite(f.launch.azimuth_deg, &lp.key("azimuth_deg"))?
+                .to_radians(),
+            velocity_neu_mps: match f.launch.speed_inertial_mps {
+                None => None,
+                Some(v) => {
+                    let v = self.non_negative(v, &lp.key("speed_inertial_mps"))?;
+                    let g = self
+                        .finite(
+                            f.launch.flight_path_angle_deg,
+                            &lp.key("flight_path_angle_deg"),
+                        )?
+                        .to_radians();
+                    let h = match f.launch.heading_deg {
+                        Some(h) => self.finite(h, &lp.key("heading_deg"))?,
+                        None => f.launch.azimuth_deg,
+                    }
+                    .to_radians();
+                    Some([v * g.cos() * h.cos(), v * g.cos() * h.sin(), v * g.sin()])
+                }
+            },
+        };
+        let mut vehicles = Vec::with_capacity(f.vehicles.len());
+        for (i, v) in f.vehicles.iter().enumerate() {
+            let p = root().key("vehicle").index(i);
+            if f.vehicles[..i].iter().any(|o| o.name == v.name) {
+                return Err(self.err(
+                    &p.key("name"),
+                    format!("vehicle name '{}' is used twice", v.name),
+                ));
+            }
+            vehicles.push(self.vehicle(v, &p)?);
+        }
+        self.check(
+            !f.phases.is_empty(),
+            &root(),
+            "needs at least one [[phase]]",
+        )?;
+        let phases = self.phases(f, &vehicles)?;
+        Ok(Problem {
+            source: self.name.to_string(),
+            planet,
+            atmosphere,
+            wind,
+            launch,
+            vehicles,
+            phases,
+        })
+    }
+
+    fn planet(&self, f: &PlanetFile) -> Result<Planet, InputError> {
+        let p = root().key("planet");
+        let mut planet = match f.model {
+            PlanetModel::Spherical => Planet::spherical(),
+            PlanetModel::Fisher1960 => Planet::fisher_1960(),
+            PlanetModel::Smithsonian => Planet::smithsonian(),
+            PlanetModel::Custom => {
+                let need = |x: Option<f64>, k: &str| {
+                    x.ok_or_else(|| self.err(&p.key(k), "required for model = \"custom\""))
+                };
+                let eq = match f.radius_m {
+                    Some(r) => r,
+                    None => need(f.equatorial_radius_m, "equatorial_radius_m")?,
+                };
+                Planet {
+                    equatorial_radius_m: eq,
+                    polar_radius_m: f.polar_radius_m.or(f.radius_m).unwrap_or(eq),
+                    mu_m3ps2: need(f.mu_m3ps2, "mu_m3ps2")?,
+                    j2: 0.0,
+                    j3: 0.0,
+                    j4: 0.0,
+                    rotation_rate_radps: need(f.rotation_rate_radps, "rotation_rate_radps")?,
+                    gravity: Gravity::Zonal,
+                }
+            }
+        };
+        if let Some(r) = f.radius_m {
+            planet.equatorial_radius_m = r;
+            planet.polar_radius_m = r;
+        }
+        if let Some(r) = f.equatorial_radius_m {
+            planet.equatorial_radius_m = r;
+        }
+        if let Some(r) = f.polar_radius_m {
+            planet.polar_radius_m = r;
+        }
+        planet.mu_m3ps2 = f.mu_m3ps2.unwrap_or(planet.mu_m3ps2);
+        planet.j2 = f.j2.unwrap_or(planet.j2);
+        planet.j3 = f.j3.unwrap_or(planet.j3);
+        planet.j4 = f.j4.unwrap_or(planet.j4);
+        planet.rotation_rate_radps = f.rotation_rate_radps.unwrap_or(planet.rotation_rate_radps);
+        self.positive(planet.equatorial_radius_m, &p.key("equatorial_radius_m"))?;
+        self.positive(planet.polar_radius_m, &p.key("polar_radius_m"))?;
+        self.check(
+            planet.polar_radius_m <= planet.equatorial_radius_m,
+            &p.key("polar_radius_m"),
+            "must not exceed the equatorial radius",
+        )?;
+        self.positive(planet.mu_m3ps2, &p.key("mu_m3ps2"))?;
+        for (x, k) in [
+            (planet.j2, "j2"),
+            (planet.j3, "j3"),
+            (planet.j4, "j4"),
+            (planet.rotation_rate_radps, "rotation_rate_radps"),
+        ] {
+            self.finite(x, &p.key(k))?;
+        }
+        if f.gravity == GravityModel::Uniform {
+            let g = f.uniform_gravity_mps2.ok_or_else(|| {
+                self.err(
+                    &p.key("uniform_gravity_mps2"),
+                    "required for gravity = \"uniform\"",
+                )
+            })?;
+            planet.gravity = Gravity::Uniform {
+                g_mps2: self.positive(g, &p.key("uniform_gravity_mps2"))?,
+            };
+        }
+        Ok(planet)
+    }
+
+    fn atmosphere(
+        &self,
+        f: &AtmosphereFile,
+        planet: &Planet,
+    ) -> Result<(Atmosphere, Wind), InputError> {
+        let p = root().key("atmosphere");
+        let atm = match f.model {
+            // POST converts to geopotential altitude with the planet's mean radius.
+            AtmosphereModel::Us1962 => Atmosphere::Us1962(Us1962::new(planet.mean_radius_m())),
+            AtmosphereModel::None => Atmosphere::None,
+            AtmosphereModel::Table => {
+                let col = |v: &Option<Vec<f64>>, k: &str| {
+                    v.clone()
+                        .ok_or_else(|| self.err(&p.key(k), "required for model = \"table\""))
+                };
+                let alt = col(&f.altitude_m, "altitude_m")?;
+                let t = col(&f.temperature_k, "temperature_k")?;
+                let pr = col(&f.pressure_pa, "pressure_pa")?;
+                let rho = col(&f.density_kgpm3, "density_kgpm3")?;
+                self.increasing(&alt, &p.key("altitude_m"))?;
+                for (c, k) in [
+                    (&t, "temperature_k"),
+                    (&pr, "pressure_pa"),
+                    (&rho, "density_kgpm3"),
+                ] {
+                    self.check(
+                        c.len() == alt.len(),
+                        &p.key(k),
+                        "must have as many values as altitude_m",
+                    )?;
+                    self.check(
+                        c.iter().all(|x| x.is_finite() && *x > 0.0),
+                        &p.key(k),
+                        "values must be positive",
+                    )?;
+                }
+                Atmosphere::Table(AtmTable {
+                    altitude_m: alt,
+                    temperature_k: t,
+                    ln_pressure: pr.iter().map(|x| x.ln()).collect(),
+                    ln_density: rho.iter().map(|x| x.ln()).collect(),
+                })
+            }
+        };
+        let wind = match (&f.wind_mps, &f.wind_table) {
+            (Some(_), Some(_)) => {
+                return Err(self.err(
+                    &p.key("wind_table"),
+                    "give wind_mps or wind_table, not both",
+                ));
+            }
+            (Some(w), None) => {
+                for x in w {
+                    self.finite(*x, &p.key("wind_mps"))?;
+                }
+                if w.iter().all(|x| *x == 0.0) {
+                    Wind::None
+                } else {
+                    Wind::Constant {
+                        north_east_up_mps: *w,
+                    }
+                }
+            }
+            (None, Some(t)) => {
+                let wp = p.key("wind_table");
+                self.increasing(&t.altitude_m, &wp.key("altitude_m"))?;
+                for (c, k) in [
+                    (&t.north_mps, "north_mps"),
+                    (&t.east_mps, "east_mps"),
+                    (&t.up_mps, "up_mps"),
+                ] {
+                    self.check(
+                        c.len() == t.altitude_m.len(),
+                        &wp.key(k),
+                        "must have as many values as altitude_m",
+                    )?;
+                }
+                Wind::Table {
+                    altitude_m: t.altitude_m.clone(),
+                    north_mps: t.north_mps.clone(),
+                    east_mps: t.east_mps.clone(),
+                    up_mps: t.up_mps.clone(),
+                }
+            }
+            (None, None) => Wind::None,
+        };
+        Ok((atm, wind))
+    }
+
+    fn vehicle(&self, v: &VehicleFile, p: &KeyPath) -> Result<Vehicle, InputError> {
+        let mut engines = Vec::with_capacity(v.engines.len());
+        for (i, e) in v.engines.iter().enumerate() {
+            let ep = p.key("engine").index(i);
+            engines.push(Engine {
+                thrust_vac_n: self.non_negative(e.thrust_vac_n, &ep.key("thrust_vac_n"))?,
+                isp_vac_s: self.positive(e.isp_vac_s, &ep.key("isp_vac_s"))?,
+                exit_area_m2: self.non_negative(e.exit_area_m2, &ep.key("exit_area_m2"))?,
+                incidence_pitch_rad: self
+                    .finite(e.incidence_pitch_deg, &ep.key("incidence_pitch_deg"))?
+                    .to_radians(),
+                incidence_yaw_rad: self
+                    .finite(e.incidence_yaw_deg, &ep.key("incidence_yaw_deg"))?
+                    .to_radians(),
+            });
+        }
+        let ap = p.key("aero");
+        let a = &v.aero;
+        let table = |c: &Option<CoeffFile>, k: &str| -> Result<Table, InputError> {
+            match c {
+                None => Ok(Table::constant(0.0)),
+                Some(c) => self.table(c, &ap.key(k)),
+            }
+        };
+        let aero = if a.ca.is_some() || a.cn.is_some() {
+            if a.cd.is_some() || a.cl.is_some() {
+                let k = if a.cd.is_some() { "cd" } else { "cl" };
+                return Err(self.err(&ap.key(k), "give cd/cl or ca/cn, not both"));
+            }
+            Coefficients::AxialNormal {
+                ca: table(&a.ca, "ca")?,
+                cn: table(&a.cn, "cn")?,
+                cy: table(&a.cy, "cy")?,
+            }
+        } else {
+            Coefficients::LiftDrag {
+                cd: table(&a.cd, "cd")?,
+                cl: table(&a.cl, "cl")?,
+                cy: table(&a.cy, "cy")?,
+            }
+        };
+        Ok(Vehicle {
+            name: v.name.clone(),
+            structure_mass_kg: self.positive(v.structure_mass_kg, &p.key("structure_mass_kg"))?,
+            propellant_mass_kg: self
+                .non_negative(v.propellant_mass_kg, &p.key("propellant_mass_kg"))?,
+            reference_area_m2: self
+                .non_negative(v.reference_area_m2, &p.key("reference_area_m2"))?,
+            engines,
+            aero,
+        })
+    }
+
+    fn table(&self, c: &CoeffFile, p: &KeyPath) -> Result<Table, InputError> {
+        let t = match c {
+            CoeffFile::Constant(x) => return Ok(Table::constant(self.finite(*x, p)?)),
+            CoeffFile::Table(t) => t,
+        };
+        self.check(
+            (1..=3).contains(&t.axes.len()),
+            &p.key("axes"),
+            "a table has 1, 2 or 3 axes",
+        )?;
+        let mut axes = Vec::with_capacity(t.axes.len());
+        for (i, a) in t.axes.iter().enumerate() {
+            let xp = p.key("axes").index(i);
+            let var = self.var(
+                &a.variable,
+                &xp.key("variable"),
+                Level::Attitude,
+                "as a table axis: it depends on the forces the table gives",
+            )?;
+            self.increasing(&a.values, &xp.key("values"))?;
+            let s = var.display_scale();
+            axes.push(Axis {
+                var,
+                breakpoints: a.values.iter().map(|x| x / s).collect(),
+            });
+        }
+        let dims: Vec<usize> = axes.iter().map(|a| a.breakpoints.len()).collect();
+        let mut data = Vec::with_capacity(dims.iter().product());
+        flatten(&t.data, &dims, &mut data).map_err(|m| self.err(&p.key("data"), m))?;
+        Ok(Table { axes, data })
+    }
+
+    fn poly(&self, f: &PolyFile, p: &KeyPath) -> Result<AnglePoly, InputError> {
+        let var = self.var(
+            &f.variable,
+            &p.key("variable"),
+            Level::State,
+            "for steering: it is computed from the attitude or forces the steering decides",
+        )?;
+        if let Some(c0) = f.c0 {
+            self.finite(c0, &p.key("c0"))?;
+        }
+        Ok(AnglePoly {
+            var,
+            c0: f.c0,
+            c: [
+                self.finite(f.c1, &p.key("c1"))?,
+                self.finite(f.c2, &p.key("c2"))?,
+                self.finite(f.c3, &p.key("c3"))?,
+            ],
+        })
+    }
+
+    fn steering(
+        &self,
+        prev: &Steering,
+        f: &SteeringFile,
+        p: &KeyPath,
+    ) -> Result<Steering, InputError> {
+        let euler = [&f.roll, &f.yaw, &f.pitch];
+        let aero = [&f.alpha, &f.sideslip, &f.bank];
+        let has_e = euler.iter().any(|x| x.is_some());
+        let has_a = aero.iter().any(|x| x.is_some());
+        if has_e && has_a {
+            return Err(self.err(p, "give Euler angles (roll/yaw/pitch) or aerodynamic angles (alpha/sideslip/bank), not both"));
+        }
+        let (mode, given, names) = if has_a {
+            (
+                SteeringMode::Aerodynamic,
+                aero,
+                ["alpha", "sideslip", "bank"],
+            )
+        } else {
+            (SteeringMode::Euler, euler, ["roll", "yaw", "pitch"])
+        };
+        let mut angles = if prev.mode == mode && (has_a || has_e) {
+            prev.angles.clone().map(|mut a| {
+                a.c0 = None;
+                a
+            })
+        } else if has_a || has_e {
+            [AnglePoly::hold(), AnglePoly::hold(), AnglePoly::hold()]
+        } else {
+            return Ok(inherit_steering(prev));
+        };
+        for i in 0..3 {
+            if let Some(pf) = given[i] {
+                angles[i] = self.poly(pf, &p.key(names[i]))?;
+            }
+        }
+        Ok(Steering { mode, angles })
+    }
+
+    fn phases(&self, f: &ProblemFile, vehicles: &[Vehicle]) -> Result<Vec<Phase>, InputError> {
+        let mut out: Vec<Phase> = Vec::with_capacity(f.phases.len());
+        let mut integrator_kind = IntegratorFile::Rk4;
+        let mut tolerance = DEFAULT_TOLERANCE;
+        let mut max_step_s = f64::INFINITY;
+        for (i, pf) in f.phases.iter().enumerate() {
+            let p = root().key("phase").index(i);
+            let prev = out.last();
+            let name = pf
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("phase_{}", i + 1));
+            if out.iter().any(|o| o.name == name) {
+                return Err(self.err(&p.key("name"), format!("phase name '{name}' is used twice")));
+            }
+            let vehicle = match (&pf.vehicle, prev) {
+                (Some(vn), _) => vehicles.iter().position(|v| &v.name == vn).ok_or_else(|| {
+                    let hint = suggest(vn, vehicles.iter().map(|v| v.name.as_str()))
+                        .map(|s| format!(" (did you mean '{s}'?)"))
+                        .unwrap_or_default();
+                    self.err(
+                        &p.key("vehicle"),
+                        format!("no [[vehicle]] is named '{vn}'{hint}"),
+                    )
+                })?,
+                (None, Some(pr)) => pr.vehicle,
+                (None, None) => {
+                    if vehicles.len() == 1 {
+                        0
+                    } else {
+                        return Err(self.err(&p, "the first phase must name its vehicle"));
+                    }
+                }
+            };
+            let switched = prev.is_some_and(|pr| pr.vehicle != vehicle);
+            let reload_propellant = pf.reload_propellant.unwrap_or(switched);
+            integrator_kind = pf.integrator.unwrap_or(integrator_kind);
+            if let Some(t) = pf.tolerance {
+                tolerance = self.positive(t, &p.key("tolerance"))?;
+            }
+            if let Some(m) = pf.max_step_s {
+                max_step_s = self.positive(m, &p.key("max_step_s"))?;
+            }
+            let step_s = match (pf.step_s, prev) {
+                (Some(s), _) => self.positive(s, &p.key("step_s"))?,
+                (None, Some(pr)) => pr.step_s,
+                (None, None) => return Err(self.err(&p, "the first phase needs step_s")),
+            };
+            let integrator = match integrator_kind {
+                IntegratorFile::Rk4 => Integrator::Rk4,
+                IntegratorFile::Dopri5 => Integrator::DormandPrince {
+                    rel_tol: tolerance,
+                    max_step_s,
+                },
+            };
+            let throttle = match pf.throttle {
+                Some(t) => {
+                    self.check(
+                        (0.0..=1.0).contains(&t),
+                        &p.key("throttle"),
+                        "must be within [0, 1]",
+                    )?;
+                    t
+                }
+                None => prev.map_or(1.0, |pr| pr.throttle),
+            };
+            let max_sensed_acceleration_mps2 = match pf.max_sensed_acceleration_mps2 {
+                Some(a) => {
+                    self.check(
+                        a > 0.0,
+                        &p.key("max_sensed_acceleration_mps2"),
+                        "must be positive (inf = no limit)",
+                    )?;
+                    a
+                }
+                None => prev.map_or(f64::INFINITY, |pr| pr.max_sensed_acceleration_mps2),
+            };
+            let max_duration_s = match pf.max_duration_s {
+                Some(d) => self.positive(d, &p.key("max_duration_s"))?,
+                None => prev.map_or(DEFAULT_MAX_DURATION_S, |pr| pr.max_duration_s),
+            };
+            let prev_steering = prev.map(|pr| pr.steering.clone()).unwrap_or_default();
+            let steering = match &pf.steering {
+                Some(s) => self.steering(&prev_steering, s, &p.key("steering"))?,
+                None => inherit_steering(&prev_steering),
+            };
+            let ends = match &pf.end {
+                None => return Err(self.err(&p, format!("phase '{name}' needs an end condition (end = {{ variable = ..., value = ... }})"))),
+                Some(EndsFile::One(e)) => vec![self.end(e, &p.key("end"))?],
+                Some(EndsFile::Many(es)) => {
+                    self.check(!es.is_empty(), &p.key("end"), "needs at least one end condition")?;
+                    es.iter().enumerate().map(|(j, e)| self.end(e, &p.key("end").index(j))).collect::<Result<_, _>>()?
+                }
+            };
+            out.push(Phase {
+                name,
+                vehicle,
+                reload_propellant,
+                integrator,
+                step_s,
+                throttle,
+                max_sensed_acceleration_mps2,
+                steering,
+                ends,
+                max_duration_s,
+            });
+        }
+        Ok(out)
+    }
+
+    fn end(&self, e: &EndFile, p: &KeyPath) -> Result<EndCondition, InputError> {
+        let var = self.var(&e.variable, &p.key("variable"), Level::Force, "")?;
+        let value = self.finite(e.value, &p.key("value"))? / var.display_scale();
+        let direction = match e.direction {
+            DirectionFile::Any => Direction::Any,
+            DirectionFile::Increasing => Direction::Increasing,
+            DirectionFile::Decreasing => Direction::Decreasing,
+        };
+        Ok(EndCondition {
+            var,
+            value,
+            direction,
+        })
+    }
+}
+
+/// A phase that says nothing about steering keeps the previous law, continued.
+fn inherit_steering(prev: &Steering) -> Steering {
+    Steering {
+        mode: prev.mode,
+        angles: prev.angles.clone().map(|mut a| {
+            a.c0 = None;
+            a
+        }),
+    }
+}
+
+/// Flattens nested arrays of the given shape (row-major).
+fn flatten(v: &toml::Value, dims: &[usize], out: &mut Vec<f64>) -> Result<(), String> {
+    match dims.split_first() {
+        None => match v {
+            toml::Value::Float(x) if x.is_finite() => {
+                out.push(*x);
+                Ok(())
+            }
+            toml::Value::Integer(i) => {
+                out.push(*i as f64);
+                Ok(())
+            }
+            other => Err(format!("expected a number, found {other}")),
+        },
+        Some((&n, rest)) => {
+            let arr = v
+                .as_array()
+                .ok_or_else(|| format!("expected an array of {n} entries, found {v}"))?;
+            if arr.len() != n {
+                return Err(format!(
+                    "expected {n} entries (one per breakpoint), found {}",
+                    arr.len()
+                ));
+            }
+            arr.iter().try_for_each(|x| flatten(x, rest, out))
+        }
+    }
+}

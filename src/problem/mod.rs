@@ -1,0 +1,127 @@
+//! The validated, typed problem: everything in SI units and radians, names
+//! resolved to indices. Built from a TOML problem file ([`file`]) or from the
+//! earlier rewrite's JSON phase array ([`legacy`]); consumed by the simulator.
+
+pub mod build;
+pub mod error;
+pub mod file;
+pub mod legacy;
+
+use crate::models::atmosphere::Atmosphere;
+use crate::models::planet::Planet;
+use crate::models::propulsion::Vehicle;
+use crate::sim::steering::Steering;
+use crate::sim::vars::Var;
+
+pub use error::InputError;
+
+/// Launch site and launch-frame orientation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Launch {
+    /// Geodetic latitude, rad.
+    pub latitude_rad: f64,
+    /// Longitude (planet-fixed = inertial at t = 0), rad.
+    pub longitude_rad: f64,
+    /// Geodetic altitude, m.
+    pub altitude_m: f64,
+    /// Launch azimuth (downrange direction, from north), rad.
+    pub azimuth_rad: f64,
+    /// Initial inertial velocity in local (north, east, up) axes; `None` = at
+    /// rest on the rotating planet.
+    pub velocity_neu_mps: Option<[f64; 3]>,
+}
+
+/// Wind relative to the rotating planet, in local (north, east, up) axes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Wind {
+    None,
+    Constant {
+        north_east_up_mps: [f64; 3],
+    },
+    /// Against geometric altitude (m), linear, clamped.
+    Table {
+        altitude_m: Vec<f64>,
+        north_mps: Vec<f64>,
+        east_mps: Vec<f64>,
+        up_mps: Vec<f64>,
+    },
+}
+
+/// Numerical integration of a phase.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Integrator {
+    /// Classical fixed-step Runge–Kutta 4 (POST's), step `step_s`.
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4); `step_s` is the first trial step.
+    DormandPrince { rel_tol: f64, max_step_s: f64 },
+}
+
+/// Crossing direction an event waits for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Direction {
+    Any,
+    Increasing,
+    Decreasing,
+}
+
+/// A phase ends when `var` reaches `value` (SI).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EndCondition {
+    pub var: Var,
+    pub value: f64,
+    pub direction: Direction,
+}
+
+/// One flight phase, with every inherited setting filled in.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Phase {
+    pub name: String,
+    /// Index into [`Problem::vehicles`].
+    pub vehicle: usize,
+    /// Load the vehicle's propellant at phase start (staging, or an explicit reload).
+    pub reload_propellant: bool,
+    pub integrator: Integrator,
+    pub step_s: f64,
+    /// Commanded throttle in [0, 1]; 0 means engines off.
+    pub throttle: f64,
+    /// Autothrottle limit on |sensed acceleration|; infinite = off.
+    pub max_sensed_acceleration_mps2: f64,
+    pub steering: Steering,
+    /// The phase ends at the first of these.
+    pub ends: Vec<EndCondition>,
+    /// A phase lasting longer ends the run with a time-limit status.
+    pub max_duration_s: f64,
+}
+
+/// A complete simulation problem.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Problem {
+    /// Where it came from (file name), for messages.
+    pub source: String,
+    pub planet: Planet,
+    pub atmosphere: Atmosphere,
+    pub wind: Wind,
+    pub launch: Launch,
+    pub vehicles: Vec<Vehicle>,
+    pub phases: Vec<Phase>,
+}
+
+impl Problem {
+    /// Reads a problem file: `.json` files in the earlier rewrite's phase-array
+    /// format, anything else as TOML.
+    pub fn from_path(path: &std::path::Path) -> Result<Problem, InputError> {
+        let text = std::fs::read_to_string(path).map_err(|e| InputError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let name = path.display().to_string();
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+        {
+            legacy::parse(&name, &text)
+        } else {
+            build::parse_toml(&name, &text).map(|(p, _)| p)
+        }
+    }
+}

@@ -1,0 +1,119 @@
+//! Reports of simulation results: terminal summary, JSON document, CSV trajectory.
+
+use std::io::Write;
+
+use serde_json::{Map, Value, json};
+
+use crate::sim::vars::Var;
+use crate::sim::{Run, Snapshot};
+
+fn num(x: f64) -> Value {
+    serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number)
+}
+
+/// A state as a JSON object: every catalogue key in its unit, plus 3-vectors
+/// `position_inertial_m`, `velocity_inertial_mps`, `position_planet_m`, `velocity_planet_mps`.
+pub fn state_json(s: &Snapshot) -> Value {
+    let mut m = Map::new();
+    for v in Var::ALL {
+        m.insert(v.key().to_string(), num(s.display(*v)));
+    }
+    let vec3 =
+        |a: Var, b: Var, c: Var| Value::Array(vec![num(s.get(a)), num(s.get(b)), num(s.get(c))]);
+    m.insert(
+        "position_inertial_m".into(),
+        vec3(
+            Var::PositionInertialX,
+            Var::PositionInertialY,
+            Var::PositionInertialZ,
+        ),
+    );
+    m.insert(
+        "velocity_inertial_mps".into(),
+        vec3(
+            Var::VelocityInertialX,
+            Var::VelocityInertialY,
+            Var::VelocityInertialZ,
+        ),
+    );
+    m.insert(
+        "position_planet_m".into(),
+        vec3(
+            Var::PositionPlanetX,
+            Var::PositionPlanetY,
+            Var::PositionPlanetZ,
+        ),
+    );
+    m.insert(
+        "velocity_planet_mps".into(),
+        vec3(
+            Var::VelocityPlanetX,
+            Var::VelocityPlanetY,
+            Var::VelocityPlanetZ,
+        ),
+    );
+    Value::Object(m)
+}
+
+/// The run as a JSON document: `status`, `phases` (name, end_reason, steps, end), `final`.
+pub fn run_json(source: &str, run: &Run) -> Value {
+    let phases: Vec<Value> = run
+        .phases
+        .iter()
+        .map(|p| json!({ "name": p.name, "end_reason": p.reason.to_string(), "steps": p.steps, "end": state_json(&p.end) }))
+        .collect();
+    json!({
+        "source": source,
+        "status": run.status.name(),
+        "evaluations": run.evaluations,
+        "phases": phases,
+        "final": run.final_state().map_or(Value::Null, state_json),
+    })
+}
+
+/// Per-phase summary table.
+pub fn summary(run: &Run) -> String {
+    let mut s = format!(
+        "{:<20} {:>10} {:>12} {:>12} {:>12} {:>13}  {}\n",
+        "phase", "end t [s]", "alt [km]", "v_I [m/s]", "mass [kg]", "fpa_I [deg]", "ended by"
+    );
+    for p in &run.phases {
+        s += &format!(
+            "{:<20} {:>10.3} {:>12.4} {:>12.3} {:>12.1} {:>13.4}  {}\n",
+            p.name,
+            p.end.get(Var::Time),
+            p.end.get(Var::Altitude) / 1e3,
+            p.end.get(Var::VelocityInertialNorm),
+            p.end.get(Var::Mass),
+            p.end.display(Var::FlightPathInertial),
+            p.reason
+        );
+    }
+    s += &format!("status: {}\n", run.status.name());
+    s
+}
+
+/// Writes the recorded trajectory as CSV: `phase` (name) then every catalogue key.
+pub fn write_csv(run: &Run, out: impl Write) -> Result<(), csv::Error> {
+    let mut w = csv::Writer::from_writer(out);
+    let mut header = vec!["phase".to_string()];
+    header.extend(Var::ALL.iter().map(|v| v.key().to_string()));
+    w.write_record(&header)?;
+    let mut row: Vec<String> = Vec::with_capacity(header.len());
+    for p in &run.trajectory {
+        row.clear();
+        row.push(
+            run.phases
+                .get(p.phase)
+                .map_or_else(|| p.phase.to_string(), |ph| ph.name.clone()),
+        );
+        row.extend(
+            Var::ALL
+                .iter()
+                .map(|v| format!("{}", p.values[v.index()] * v.display_scale())),
+        );
+        w.write_record(&row)?;
+    }
+    w.flush()?;
+    Ok(())
+}

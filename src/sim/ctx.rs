@@ -1,0 +1,388 @@
+//! One derivative evaluation: every quantity of the instant, computed in
+//! dependency order (kinematics → atmosphere → attitude → aerodynamics →
+//! throttle and thrust → accelerations), without allocation.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::orbit;
+use super::steering::{self, ResolvedPoly, SteeringMode};
+use super::vars::{Level, N_VARS, Var};
+use crate::models::aero::bracket;
+use crate::models::atmosphere::{AtmState, Atmosphere};
+use crate::models::planet::Planet;
+use crate::models::propulsion::{PropulsionSet, Vehicle};
+use crate::problem::{Integrator, Wind};
+
+/// Per-simulation constants shared by all evaluations.
+#[derive(Clone, Debug)]
+pub struct Env {
+    pub planet: Planet,
+    pub atmosphere: Atmosphere,
+    pub wind: Wind,
+    /// Rows: launch-frame axes x_L (up), y_L, z_L (downrange) in inertial components.
+    pub launch_axes: Matrix3<f64>,
+    /// Unit vector to the launch site, planet-fixed.
+    pub launch_site_unit: Vector3<f64>,
+}
+
+/// The settings of the phase being flown, resolved for the loop.
+#[derive(Clone, Debug)]
+pub struct PhaseRt<'a> {
+    pub vehicle: &'a Vehicle,
+    pub propulsion: &'a PropulsionSet,
+    pub mode: SteeringMode,
+    pub polys: [ResolvedPoly; 3],
+    pub throttle: f64,
+    pub max_sensed_acceleration_mps2: f64,
+    /// Engines running (propellant left, throttle > 0).
+    pub burning: bool,
+    pub t_start_s: f64,
+    pub integrator: Integrator,
+}
+
+/// Integrated state: position (3), velocity (3), propellant mass.
+pub type Y = [f64; 7];
+
+/// Everything known at one instant (SI, radians).
+#[derive(Clone, Debug, Default)]
+pub struct Ctx {
+    pub t: f64,
+    pub t_phase: f64,
+    pub r: Vector3<f64>,
+    pub v: Vector3<f64>,
+    pub propellant_kg: f64,
+    pub mass_kg: f64,
+    pub r_fixed: Vector3<f64>,
+    pub v_fixed: Vector3<f64>,
+    /// Planet-relative velocity, inertial components.
+    pub v_rel: Vector3<f64>,
+    pub v_air: Vector3<f64>,
+    pub latitude: f64,
+    pub longitude: f64,
+    pub altitude_m: f64,
+    pub geopotential_m: f64,
+    pub gravity: Vector3<f64>,
+    pub atm: AtmState,
+    pub airspeed: f64,
+    pub mach: f64,
+    pub q_pa: f64,
+    /// Rows: body axes in inertial components.
+    pub body: Matrix3<f64>,
+    pub euler: [f64; 3],
+    pub alpha: f64,
+    pub sideslip: f64,
+    pub bank: f64,
+    /// C_A, C_N, C_Y, C_D, C_L.
+    pub coeffs: [f64; 5],
+    pub aero_body_n: Vector3<f64>,
+    pub throttle: f64,
+    pub thrust_body_n: Vector3<f64>,
+    pub mass_flow_kgps: f64,
+    pub sensed_body: Vector3<f64>,
+    pub accel: Vector3<f64>,
+    /// Highest level filled so far.
+    level: Option<Level>,
+}
+
+impl Ctx {
+    /// Fills the state-level quantities (no steering, no forces).
+    pub fn kinematics(&mut self, env: &Env, structure_kg: f64, t: f64, t_phase: f64, y: &Y) {
+        let p = &env.planet;
+        self.t = t;
+        self.t_phase = t_phase;
+        self.r = Vector3::new(y[0], y[1], y[2]);
+        self.v = Vector3::new(y[3], y[4], y[5]);
+        self.propellant_kg = y[6];
+        self.mass_kg = structure_kg + y[6];
+        let w = p.rotation_rate_radps;
+        let (s, c) = (w * t).sin_cos();
+        let r = &self.r;
+        self.r_fixed = Vector3::new(c * r.x + s * r.y, -s * r.x + c * r.y, r.z);
+        self.v_rel = Vector3::new(self.v.x + w * r.y, self.v.y - w * r.x, self.v.z);
+        let vr = &self.v_rel;
+        self.v_fixed = Vector3::new(c * vr.x + s * vr.y, -s * vr.x + c * vr.y, vr.z);
+        let (lat, alt) = p.geodetic(&self.r_fixed);
+        self.latitude = lat;
+        self.altitude_m = alt;
+        self.longitude = self.r_fixed.y.atan2(self.r_fixed.x);
+        let ra = p.mean_radius_m();
+        self.geopotential_m = ra * alt / (ra + alt);
+        self.gravity = p.gravity(&self.r);
+        self.atm = env.atmosphere.at(alt);
+        self.v_air = match &env.wind {
+            Wind::None => self.v_rel,
+            Wind::Constant { north_east_up_mps } => {
+                self.v_rel - self.wind_inertial(*north_east_up_mps, s, c)
+            }
+            Wind::Table {
+                altitude_m,
+                north_mps,
+                east_mps,
+                up_mps,
+            } => {
+                let (i, wt) = bracket(altitude_m, alt);
+                let f = |v: &[f64]| {
+                    if v.len() == 1 {
+                        v[0]
+                    } else {
+                        v[i] + wt * (v[i + 1] - v[i])
+                    }
+                };
+                self.v_rel - self.wind_inertial([f(north_mps), f(east_mps), f(up_mps)], s, c)
+            }
+        };
+        self.airspeed = self.v_air.norm();
+        self.mach = if self.atm.speed_of_sound_mps > 0.0 {
+            self.airspeed / self.atm.speed_of_sound_mps
+        } else {
+            0.0
+        };
+        self.q_pa = 0.5 * self.atm.density_kgpm3 * self.airspeed * self.airspeed;
+        self.level = Some(Level::State);
+    }
+
+    fn wind_inertial(&self, neu: [f64; 3], s: f64, c: f64) -> Vector3<f64> {
+        let (n, e, u) = Planet::ned_axes(self.latitude, self.longitude);
+        let f = n * neu[0] + e * neu[1] + u * neu[2];
+        // planet-fixed → inertial: rotate by +ωt
+        Vector3::new(c * f.x - s * f.y, s * f.x + c * f.y, f.z)
+    }
+
+    /// Local geocentric up (inertial).
+    fn up(&self) -> Vector3<f64> {
+        self.r / self.r.norm()
+    }
+
+    /// Attitude from the steering law, then α, β, bank.
+    pub fn attitude(&mut self, env: &Env, ph: &PhaseRt) {
+        let a0 = ph.polys[0].eval_rad(self.value(ph.polys[0].var, env));
+        let a1 = ph.polys[1].eval_rad(self.value(ph.polys[1].var, env));
+        let a2 = ph.polys[2].eval_rad(self.value(ph.polys[2].var, env));
+        let up = self.up();
+        let v_hat = if self.airspeed > 1e-9 {
+            self.v_air / self.airspeed
+        } else if self.v.norm() > 1e-9 {
+            self.v / self.v.norm()
+        } else {
+            up
+        };
+        match ph.mode {
+            SteeringMode::Euler => {
+                let bl = steering::body_from_launch(a0, a1, a2);
+                self.body = bl * env.launch_axes;
+                self.euler = [a0, a1, a2];
+                let vb = self.body * self.v_air;
+                if self.airspeed > 1e-9 {
+                    self.alpha = vb.z.atan2(vb.x);
+                    self.sideslip = (vb.y / self.airspeed).clamp(-1.0, 1.0).asin();
+                } else {
+                    self.alpha = 0.0;
+                    self.sideslip = 0.0;
+                }
+                let (y0, z0) = steering::wind_reference(&v_hat, &up);
+                let yb = Vector3::new(self.body[(1, 0)], self.body[(1, 1)], self.body[(1, 2)]);
+                let yw = yb - v_hat * self.sideslip.sin();
+                self.bank = yw.dot(&z0).atan2(yw.dot(&y0));
+            }
+            SteeringMode::Aerodynamic => {
+                let [xb, yb, zb] = steering::body_from_aero_angles(&v_hat, &up, a0, a1, a2);
+                self.body = Matrix3::from_rows(&[xb.transpose(), yb.transpose(), zb.transpose()]);
+                let bl = self.body * env.launch_axes.transpose();
+                let (r, y, p) = steering::euler_from_body_launch(&bl);
+                self.euler = [r, y, p];
+                self.alpha = a0;
+                self.sideslip = a1;
+                self.bank = a2;
+            }
+        }
+        self.level = Some(Level::Attitude);
+    }
+
+    /// Aerodynamics, throttle, thrust and the resulting accelerations.
+    pub fn forces(&mut self, env: &Env, ph: &PhaseRt) {
+        let veh = ph.vehicle;
+        let coeffs = {
+            let me = &*self;
+            veh.aero.body(self.alpha, |var| me.value(var, env))
+        };
+        self.coeffs = coeffs;
+        let qs = self.q_pa * veh.reference_area_m2;
+        self.aero_body_n = Vector3::new(-coeffs[0] * qs, coeffs[2] * qs, -coeffs[1] * qs);
+        if ph.burning {
+            let eta = if ph.max_sensed_acceleration_mps2.is_finite() {
+                ph.propulsion.limited_throttle(
+                    ph.throttle,
+                    ph.max_sensed_acceleration_mps2,
+                    &self.aero_body_n,
+                    self.atm.pressure_pa,
+                    self.mass_kg,
+                )
+            } else {
+                ph.throttle
+            };
+            let th = ph.propulsion.thrust(eta, self.atm.pressure_pa);
+            self.throttle = th.throttle;
+            self.thrust_body_n = th.thrust_body_n;
+            self.mass_flow_kgps = th.mass_flow_kgps;
+        } else {
+            self.throttle = 0.0;
+            self.thrust_body_n = Vector3::zeros();
+            self.mass_flow_kgps = 0.0;
+        }
+        self.sensed_body = (self.thrust_body_n + self.aero_body_n) / self.mass_kg;
+        self.accel = self.body.transpose() * self.sensed_body + self.gravity;
+        self.level = Some(Level::Force);
+    }
+
+    /// Full evaluation; returns dy/dt.
+    #[inline]
+    pub fn eval(&mut self, env: &Env, ph: &PhaseRt, t: f64, t_phase: f64, y: &Y) -> Y {
+        self.kinematics(env, ph.vehicle.structure_mass_kg, t, t_phase, y);
+        self.attitude(env, ph);
+        self.forces(env, ph);
+        [
+            self.v.x,
+            self.v.y,
+            self.v.z,
+            self.accel.x,
+            self.accel.y,
+            self.accel.z,
+            -self.mass_flow_kgps,
+        ]
+    }
+
+    /// Value (SI) of a catalogue variable. Must only be asked for variables of
+    /// a level already computed (guaranteed by the problem builder).
+    pub fn value(&self, var: Var, env: &Env) -> f64 {
+        debug_assert!(
+            self.level.is_some_and(|l| l >= var.level()),
+            "{var:?} asked too early"
+        );
+        let fpa = |v: &Vector3<f64>| {
+            let n = v.norm();
+            if n > 0.0 {
+                (self.r.dot(v) / (self.r.norm() * n))
+                    .clamp(-1.0, 1.0)
+                    .asin()
+            } else {
+                0.0
+            }
+        };
+        let heading = |v: &Vector3<f64>| {
+            // geocentric north/east at the current inertial position
+            let up = self.up();
+            let east = Vector3::z().cross(&up);
+            let en = east.norm();
+            if en < 1e-12 {
+                return 0.0;
+            }
+            let east = east / en;
+            let north = up.cross(&east);
+            v.dot(&east).atan2(v.dot(&north))
+        };
+        let orbit = || orbit::elements(&self.r, &self.v, env.planet.mu_m3ps2);
+        match var {
+            Var::Time => self.t,
+            Var::TimeSincePhase => self.t_phase,
+            Var::PositionInertialX => self.r.x,
+            Var::PositionInertialY => self.r.y,
+            Var::PositionInertialZ => self.r.z,
+            Var::Radius => self.r.norm(),
+            Var::VelocityInertialX => self.v.x,
+            Var::VelocityInertialY => self.v.y,
+            Var::VelocityInertialZ => self.v.z,
+            Var::VelocityInertialNorm => self.v.norm(),
+            Var::PositionPlanetX => self.r_fixed.x,
+            Var::PositionPlanetY => self.r_fixed.y,
+            Var::PositionPlanetZ => self.r_fixed.z,
+            Var::VelocityPlanetX => self.v_fixed.x,
+            Var::VelocityPlanetY => self.v_fixed.y,
+            Var::VelocityPlanetZ => self.v_fixed.z,
+            Var::VelocityPlanetNorm => self.v_rel.norm(),
+            Var::VelocityAtmosphereX => self.v_air.x,
+            Var::VelocityAtmosphereY => self.v_air.y,
+            Var::VelocityAtmosphereZ => self.v_air.z,
+            Var::VelocityAtmosphereNorm => self.airspeed,
+            Var::Altitude => self.altitude_m,
+            Var::GeopotentialAltitude => self.geopotential_m,
+            Var::Latitude => self.latitude,
+            Var::Longitude => self.longitude,
+            Var::Downrange => {
+                let u = self.r_fixed / self.r_fixed.norm();
+                let s = u.cross(&env.launch_site_unit).norm();
+                let c = u.dot(&env.launch_site_unit);
+                s.atan2(c) * env.planet.equatorial_radius_m
+            }
+            Var::FlightPathInertial => fpa(&self.v),
+            Var::HeadingInertial => heading(&self.v),
+            Var::FlightPathRelative => fpa(&self.v_rel),
+            Var::HeadingRelative => heading(&self.v_rel),
+            Var::Mass => self.mass_kg,
+            Var::PropellantMass => self.propellant_kg,
+            Var::GravityX => self.gravity.x,
+            Var::GravityY => self.gravity.y,
+            Var::GravityZ => self.gravity.z,
+            Var::GravityNorm => self.gravity.norm(),
+            Var::Temperature => self.atm.temperature_k,
+            Var::Pressure => self.atm.pressure_pa,
+            Var::Density => self.atm.density_kgpm3,
+            Var::SpeedOfSound => self.atm.speed_of_sound_mps,
+            Var::Mach => self.mach,
+            Var::DynamicPressure => self.q_pa,
+            Var::SemiMajorAxis => orbit().semi_major_axis_m,
+            Var::Eccentricity => orbit().eccentricity,
+            Var::Inclination => orbit().inclination_rad,
+            Var::Raan => orbit().raan_rad,
+            Var::ArgumentOfPerigee => orbit().argument_of_perigee_rad,
+            Var::TrueAnomaly => orbit().true_anomaly_rad,
+            Var::ApogeeAltitude => orbit().apoapsis_radius_m - env.planet.equatorial_radius_m,
+            Var::PerigeeAltitude => orbit().periapsis_radius_m - env.planet.equatorial_radius_m,
+            Var::SpecificEnergy => orbit().energy_jpkg,
+            Var::Roll => self.euler[0],
+            Var::Yaw => self.euler[1],
+            Var::Pitch => self.euler[2],
+            Var::AlphaDeg => self.alpha,
+            Var::Sideslip => self.sideslip,
+            Var::Bank => self.bank,
+            Var::Ca => self.coeffs[0],
+            Var::Cn => self.coeffs[1],
+            Var::Cy => self.coeffs[2],
+            Var::Cd => self.coeffs[3],
+            Var::Cl => self.coeffs[4],
+            Var::AeroForceBodyX => self.aero_body_n.x,
+            Var::AeroForceBodyY => self.aero_body_n.y,
+            Var::AeroForceBodyZ => self.aero_body_n.z,
+            Var::Throttle => self.throttle,
+            Var::Thrust => self.thrust_body_n.norm(),
+            Var::ThrustBodyX => self.thrust_body_n.x,
+            Var::ThrustBodyY => self.thrust_body_n.y,
+            Var::ThrustBodyZ => self.thrust_body_n.z,
+            Var::MassFlow => self.mass_flow_kgps,
+            Var::SensedAcceleration => self.sensed_body.norm(),
+            Var::SensedBodyX => self.sensed_body.x,
+            Var::SensedBodyY => self.sensed_body.y,
+            Var::SensedBodyZ => self.sensed_body.z,
+        }
+    }
+
+    /// All catalogue values (SI), in [`Var::ALL`] order.
+    pub fn snapshot(&self, env: &Env) -> [f64; N_VARS] {
+        let mut out = [0.0; N_VARS];
+        let el = orbit::elements(&self.r, &self.v, env.planet.mu_m3ps2);
+        for (slot, var) in out.iter_mut().zip(Var::ALL) {
+            *slot = match var {
+                Var::SemiMajorAxis => el.semi_major_axis_m,
+                Var::Eccentricity => el.eccentricity,
+                Var::Inclination => el.inclination_rad,
+                Var::Raan => el.raan_rad,
+                Var::ArgumentOfPerigee => el.argument_of_perigee_rad,
+                Var::TrueAnomaly => el.true_anomaly_rad,
+                Var::ApogeeAltitude => el.apoapsis_radius_m - env.planet.equatorial_radius_m,
+                Var::PerigeeAltitude => el.periapsis_radius_m - env.planet.equatorial_radius_m,
+                Var::SpecificEnergy => el.energy_jpkg,
+                _ => self.value(*var, env),
+            };
+        }
+        out
+    }
+}

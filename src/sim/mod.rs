@@ -1,0 +1,821 @@
+//! The simulator: compiles a [`Problem`] into an immutable, `Sync` [`Simulator`]
+//! and flies it phase by phase. Knows nothing of optimization.
+//!
+//! Each phase is integrated with fixed-step RK4 (POST's method) or adaptive
+//! Dormand–Prince 5(4). A phase ends when one of its end conditions is met;
+//! crossings are located by iterating the last step (Illinois regula falsi on
+//! the step length, to ~1e-12 of the step), so event states are smooth
+//! functions of the inputs. Time-like events shorten the step to land exactly.
+//! Propellant depletion is located the same way and shuts the engines down;
+//! ground impact and a phase's time limit end the run with a status.
+
+pub mod ctx;
+pub mod orbit;
+pub mod steering;
+pub mod vars;
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::models::propulsion::PropulsionSet;
+use crate::problem::{Direction, Integrator, Problem};
+use ctx::{Ctx, Env, PhaseRt, Y};
+use steering::ResolvedPoly;
+use vars::{N_VARS, Var};
+
+/// A simulation that could not be completed (the optimizer can step back from it).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SimError {
+    #[error("state became non-finite in phase '{phase}' at t = {time_s:.3} s")]
+    NonFinite { phase: String, time_s: f64 },
+    #[error("mass is not positive ({mass_kg:.3} kg) in phase '{phase}' at t = {time_s:.3} s")]
+    NonPositiveMass {
+        phase: String,
+        time_s: f64,
+        mass_kg: f64,
+    },
+    #[error("step size collapsed to {step_s:e} s in phase '{phase}' at t = {time_s:.3} s")]
+    StepTooSmall {
+        phase: String,
+        time_s: f64,
+        step_s: f64,
+    },
+    #[error("more than {limit} integration steps in phase '{phase}'")]
+    TooManySteps { phase: String, limit: usize },
+}
+
+/// Why a phase ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EndReason {
+    /// End condition number `index` of the phase was met.
+    Event { index: usize, var: Var, value: f64 },
+    /// The phase reached its maximum duration.
+    TimeLimit { max_duration_s: f64 },
+    /// Altitude reached zero while descending.
+    GroundImpact,
+}
+
+impl std::fmt::Display for EndReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EndReason::Event { var, value, .. } => {
+                write!(f, "{} = {}", var.key(), value * var.display_scale())
+            }
+            EndReason::TimeLimit { max_duration_s } => write!(f, "time limit ({max_duration_s} s)"),
+            EndReason::GroundImpact => write!(f, "ground impact"),
+        }
+    }
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunStatus {
+    /// Every phase ended by one of its end conditions.
+    Completed,
+    /// The vehicle hit the ground.
+    GroundImpact,
+    /// A phase ran into its maximum duration.
+    PhaseTimeLimit,
+}
+
+impl RunStatus {
+    /// Short lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            RunStatus::Completed => "completed",
+            RunStatus::GroundImpact => "ground_impact",
+            RunStatus::PhaseTimeLimit => "phase_time_limit",
+        }
+    }
+}
+
+/// All catalogue values at one instant (SI).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    pub values: [f64; N_VARS],
+}
+
+impl Snapshot {
+    /// SI value.
+    pub fn get(&self, var: Var) -> f64 {
+        self.values[var.index()]
+    }
+    /// Value in the unit of the variable's key.
+    pub fn display(&self, var: Var) -> f64 {
+        self.values[var.index()] * var.display_scale()
+    }
+}
+
+/// The outcome of one phase.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhaseOutcome {
+    pub name: String,
+    pub reason: EndReason,
+    pub end: Snapshot,
+    pub steps: usize,
+}
+
+/// One recorded trajectory point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrajectoryPoint {
+    pub phase: usize,
+    pub values: [f64; N_VARS],
+}
+
+/// Result of one simulation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Run {
+    pub status: RunStatus,
+    pub phases: Vec<PhaseOutcome>,
+    /// Empty unless recording was asked for.
+    pub trajectory: Vec<TrajectoryPoint>,
+    pub evaluations: usize,
+}
+
+impl Run {
+    /// The state at the end of the run.
+    pub fn final_state(&self) -> Option<&Snapshot> {
+        self.phases.last().map(|p| &p.end)
+    }
+    /// The end state of the phase called `name`.
+    pub fn phase_end(&self, name: &str) -> Option<&Snapshot> {
+        self.phases.iter().find(|p| p.name == name).map(|p| &p.end)
+    }
+}
+
+/// Run options.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RunOptions {
+    /// Record every integration step (for CSV output and plots).
+    pub record: bool,
+}
+
+/// Safety net against runaway phases.
+const MAX_STEPS_PER_PHASE: usize = 5_000_000;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum EvKind {
+    End(usize),
+    Depletion,
+    Impact,
+    TimeLimit,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Ev {
+    kind: EvKind,
+    var: Var,
+    target: f64,
+    dir: Direction,
+}
+
+fn crossed(g0: f64, g1: f64, dir: Direction) -> bool {
+    let up = g0 < 0.0 && g1 >= 0.0;
+    let down = g0 > 0.0 && g1 <= 0.0;
+    match dir {
+        Direction::Any => up || down,
+        Direction::Increasing => up,
+        Direction::Decreasing => down,
+    }
+}
+
+fn is_time(var: Var) -> bool {
+    matches!(var, Var::Time | Var::TimeSincePhase)
+}
+
+/// An immutable, compiled problem; cheap to run many times, shareable across threads.
+#[derive(Clone, Debug)]
+pub struct Simulator {
+    problem: Problem,
+    env: Env,
+    propulsion: Vec<PropulsionSet>,
+    y0: Y,
+}
+
+/// Integration state at one instant.
+#[derive(Clone)]
+struct Point {
+    t: f64,
+    tp: f64,
+    y: Y,
+    f: Y,
+    ctx: Ctx,
+}
+
+impl Simulator {
+    /// Compiles a validated problem.
+    pub fn new(problem: Problem) -> Self {
+        let p = &problem.planet;
+        let l = &problem.launch;
+        let (lat, lon, az) = (l.latitude_rad, l.longitude_rad, l.azimuth_rad);
+        let r0 = p.geodetic_to_fixed(lat, lon, l.altitude_m);
+        let v0 = match l.velocity_neu_mps {
+            None => p.omega().cross(&r0),
+            Some([n, e, u]) => {
+                let (north, east, up) = crate::models::planet::Planet::ned_axes(lat, lon);
+                north * n + east * e + up * u
+            }
+        };
+        let (sl, cl) = lat.sin_cos();
+        let (so, co) = lon.sin_cos();
+        let (sa, ca) = az.sin_cos();
+        let xl = Vector3::new(cl * co, cl * so, sl);
+        let yl = Vector3::new(sl * co * sa - ca * so, ca * co + sa * sl * so, -sa * cl);
+        let zl = Vector3::new(-sa * so - ca * sl * co, sa * co - ca * sl * so, ca * cl);
+        let launch_axes = Matrix3::from_rows(&[xl.transpose(), yl.transpose(), zl.transpose()]);
+        let env = Env {
+            planet: problem.planet.clone(),
+            atmosphere: problem.atmosphere.clone(),
+            wind: problem.wind.clone(),
+            launch_axes,
+            launch_site_unit: r0 / r0.norm(),
+        };
+        let propulsion = problem
+            .vehicles
+            .iter()
+            .map(|v| PropulsionSet::new(&v.engines))
+            .collect();
+        let prop0 = problem
+            .phases
+            .first()
+            .map(|ph| problem.vehicles[ph.vehicle].propellant_mass_kg)
+            .unwrap_or(0.0);
+        let y0 = [r0.x, r0.y, r0.z, v0.x, v0.y, v0.z, prop0];
+        Simulator {
+            problem,
+            env,
+            propulsion,
+            y0,
+        }
+    }
+
+    /// The problem this simulator was built from.
+    pub fn problem(&self) -> &Problem {
+        &self.problem
+    }
+
+    /// Flies all phases.
+    pub fn run(&self, opts: RunOptions) -> Result<Run, SimError> {
+        let mut run = Run {
+            status: RunStatus::Completed,
+            phases: Vec::with_capacity(self.problem.phases.len()),
+            trajectory: Vec::new(),
+            evaluations: 0,
+        };
+        let mut t = 0.0;
+        let mut y = self.y0;
+        let mut prev = Ctx::default();
+        for (pi, phase) in self.problem.phases.iter().enumerate() {
+            let vehicle = &self.problem.vehicles[phase.vehicle];
+            if pi == 0 || phase.reload_propellant {
+                y[6] = vehicle.propellant_mass_kg;
+            }
+            // Resolve c0 of each angle for continuity with the previous phase.
+            let mut k = Ctx::default();
+            k.kinematics(&self.env, vehicle.structure_mass_kg, t, 0.0, &y);
+            let prev_angles = match phase.steering.mode {
+                steering::SteeringMode::Euler => prev.euler,
+                steering::SteeringMode::Aerodynamic => [prev.alpha, prev.sideslip, prev.bank],
+            };
+            let polys: [ResolvedPoly; 3] = std::array::from_fn(|i| {
+                let a = &phase.steering.angles[i];
+                let scale = a.var.display_scale();
+                let c0 = a.c0.unwrap_or_else(|| {
+                    let y_start = k.value(a.var, &self.env) * scale;
+                    prev_angles[i].to_degrees() - a.varying_deg(y_start)
+                });
+                ResolvedPoly {
+                    var: a.var,
+                    scale,
+                    c: [c0, a.c[0], a.c[1], a.c[2]],
+                }
+            });
+            let propulsion = &self.propulsion[phase.vehicle];
+            let mut ph = PhaseRt {
+                vehicle,
+                propulsion,
+                mode: phase.steering.mode,
+                polys,
+                throttle: phase.throttle,
+                max_sensed_acceleration_mps2: phase.max_sensed_acceleration_mps2,
+                burning: propulsion.has_engines() && y[6] > 0.0 && phase.throttle > 0.0,
+                t_start_s: t,
+                integrator: phase.integrator,
+            };
+            let (outcome, end) = self.fly_phase(pi, &mut ph, t, y, &mut run, opts)?;
+            t = end.t;
+            y = end.y;
+            prev = end.ctx;
+            let stop = match outcome.reason {
+                EndReason::Event { .. } => false,
+                EndReason::TimeLimit { .. } => {
+                    run.status = RunStatus::PhaseTimeLimit;
+                    true
+                }
+                EndReason::GroundImpact => {
+                    run.status = RunStatus::GroundImpact;
+                    true
+                }
+            };
+            run.phases.push(outcome);
+            if stop {
+                break;
+            }
+        }
+        Ok(run)
+    }
+
+    fn events(&self, pi: usize, ph: &PhaseRt) -> Vec<Ev> {
+        let phase = &self.problem.phases[pi];
+        let mut evs: Vec<Ev> = phase
+            .ends
+            .iter()
+            .enumerate()
+            .map(|(i, e)| Ev {
+                kind: EvKind::End(i),
+                var: e.var,
+                target: e.value,
+                dir: e.direction,
+            })
+            .collect();
+        if ph.burning {
+            evs.push(Ev {
+                kind: EvKind::Depletion,
+                var: Var::PropellantMass,
+                target: 0.0,
+                dir: Direction::Decreasing,
+            });
+        }
+        evs.push(Ev {
+            kind: EvKind::Impact,
+            var: Var::Altitude,
+            target: 0.0,
+            dir: Direction::Decreasing,
+        });
+        evs.push(Ev {
+            kind: EvKind::TimeLimit,
+            var: Var::TimeSincePhase,
+            target: phase.max_duration_s,
+            dir: Direction::Increasing,
+        });
+        evs
+    }
+
+    fn g(&self, ev: &Ev, p: &Point) -> f64 {
+        match ev.var {
+            Var::Time => p.t - ev.target,
+            Var::TimeSincePhase => p.tp - ev.target,
+            v => p.ctx.value(v, &self.env) - ev.target,
+        }
+    }
+
+    fn check(&self, phase: &str, p: &Point) -> Result<(), SimError> {
+        if !p.y.iter().all(|v| v.is_finite()) || !p.f.iter().all(|v| v.is_finite()) {
+            return Err(SimError::NonFinite {
+                phase: phase.to_string(),
+                time_s: p.t,
+            });
+        }
+        if p.ctx.mass_kg <= 0.0 {
+            return Err(SimError::NonPositiveMass {
+                phase: phase.to_string(),
+                time_s: p.t,
+                mass_kg: p.ctx.mass_kg,
+            });
+        }
+        Ok(())
+    }
+
+    fn fly_phase(
+        &self,
+        pi: usize,
+        ph: &mut PhaseRt,
+        t0: f64,
+        y0: Y,
+        run: &mut Run,
+        opts: RunOptions,
+    ) -> Result<(PhaseOutcome, Point), SimError> {
+        let phase = &self.problem.phases[pi];
+        let mut ctx = Ctx::default();
+        let f = ctx.eval(&self.env, ph, t0, 0.0, &y0);
+        run.evaluations += 1;
+        let mut cur = Point {
+            t: t0,
+            tp: 0.0,
+            y: y0,
+            f,
+            ctx,
+        };
+        self.check(&phase.name, &cur)?;
+        if opts.record {
+            run.trajectory.push(TrajectoryPoint {
+                phase: pi,
+                values: cur.ctx.snapshot(&self.env),
+            });
+        }
+        let mut evs = self.events(pi, ph);
+        let finish = |reason: EndReason, p: Point, steps: usize| {
+            let end = Snapshot {
+                values: p.ctx.snapshot(&self.env),
+            };
+            Ok((
+                PhaseOutcome {
+                    name: phase.name.clone(),
+                    reason,
+                    end,
+                    steps,
+                },
+                p,
+            ))
+        };
+        // An end condition already exactly met (or a time already passed) ends the phase at once.
+        for (i, e) in phase.ends.iter().enumerate() {
+            let g = self.g(&evs[i], &cur);
+            if g == 0.0 || (e.var == Var::Time && g > 0.0) {
+                return finish(
+                    EndReason::Event {
+                        index: i,
+                        var: e.var,
+                        value: e.value,
+                    },
+                    cur,
+                    0,
+                );
+            }
+        }
+        let mut g_cur: Vec<f64> = evs.iter().map(|e| self.g(e, &cur)).collect();
+        let mut h_next = phase.step_s;
+        let mut steps = 0usize;
+        loop {
+            steps += 1;
+            if steps > MAX_STEPS_PER_PHASE {
+                return Err(SimError::TooManySteps {
+                    phase: phase.name.clone(),
+                    limit: MAX_STEPS_PER_PHASE,
+                });
+            }
+            // Land exactly on the nearest time-like event.
+            let mut h = h_next;
+            let mut t_land = None;
+            for e in &evs {
+                let target_t = match e.var {
+                    Var::Time => e.target,
+                    Var::TimeSincePhase => ph.t_start_s + e.target,
+                    _ => continue,
+                };
+                if target_t > cur.t && target_t - cur.t <= h {
+                    h = target_t - cur.t;
+                    t_land = Some(target_t);
+                }
+            }
+            let (next, h_used, h_suggest) = self.step(ph, &cur, h, t_land, phase, run)?;
+            self.check(&phase.name, &next)?;
+            // Events crossed during the step.
+            let mut best: Option<(usize, Point, f64)> = None;
+            for (i, e) in evs.iter().enumerate() {
+                let g1 = self.g(e, &next);
+                if !crossed(g_cur[i], g1, e.dir) {
+                    continue;
+                }
+                if is_time(e.var) {
+                    if best.as_ref().is_none_or(|b| b.2 > h_used) {
+                        best = Some((i, next.clone(), h_used));
+                    }
+                    continue;
+                }
+                let hb = best.as_ref().map_or(h_used, |b| b.2);
+                let g_end = if hb < h_used {
+                    let (p, _, _) = self.fixed_step(ph, &cur, hb, None, run);
+                    self.g(e, &p)
+                } else {
+                    g1
+                };
+                if !crossed(g_cur[i], g_end, e.dir) {
+                    continue;
+                }
+                let (p, hs) = self.locate(ph, &cur, e, g_cur[i], hb, g_end, run);
+                best = Some((i, p, hs));
+            }
+            let Some((i, mut p, _)) = best else {
+                g_cur
+                    .iter_mut()
+                    .zip(&evs)
+                    .for_each(|(g, e)| *g = self.g(e, &next));
+                cur = next;
+                h_next = h_suggest;
+                if opts.record {
+                    run.trajectory.push(TrajectoryPoint {
+                        phase: pi,
+                        values: cur.ctx.snapshot(&self.env),
+                    });
+                }
+                continue;
+            };
+            // Which events are met at the located point.
+            let tol = |e: &Ev| 1e-9 * (1.0 + e.target.abs());
+            let met: Vec<bool> = evs
+                .iter()
+                .enumerate()
+                .map(|(j, e)| {
+                    j == i
+                        || crossed(g_cur[j], self.g(e, &p), e.dir)
+                        || self.g(e, &p).abs() <= tol(e)
+                })
+                .collect();
+            if opts.record {
+                run.trajectory.push(TrajectoryPoint {
+                    phase: pi,
+                    values: p.ctx.snapshot(&self.env),
+                });
+            }
+            let end_event = evs
+                .iter()
+                .zip(&met)
+                .filter(|(_, m)| **m)
+                .map(|(e, _)| e.kind)
+                .find(|k| matches!(k, EvKind::End(_)));
+            if let Some(EvKind::End(j)) = end_event {
+                if met
+                    .iter()
+                    .zip(&evs)
+                    .any(|(m, e)| *m && e.kind == EvKind::Depletion)
+                {
+                    p.y[6] = 0.0;
+                }
+                let e = &phase.ends[j];
+                return finish(
+                    EndReason::Event {
+                        index: j,
+                        var: e.var,
+                        value: e.value,
+                    },
+                    p,
+                    steps,
+                );
+            }
+            if met
+                .iter()
+                .zip(&evs)
+                .any(|(m, e)| *m && e.kind == EvKind::Impact)
+            {
+                return finish(EndReason::GroundImpact, p, steps);
+            }
+            if met
+                .iter()
+                .zip(&evs)
+                .any(|(m, e)| *m && e.kind == EvKind::TimeLimit)
+            {
+                return finish(
+                    EndReason::TimeLimit {
+                        max_duration_s: phase.max_duration_s,
+                    },
+                    p,
+                    steps,
+                );
+            }
+            // Burnout inside the phase: engines off, continue.
+            ph.burning = false;
+            p.y[6] = 0.0;
+            p.f = p.ctx.eval(&self.env, ph, p.t, p.tp, &p.y);
+            run.evaluations += 1;
+            evs.retain(|e| e.kind != EvKind::Depletion);
+            g_cur = evs.iter().map(|e| self.g(e, &p)).collect();
+            cur = p;
+            h_next = h_suggest;
+        }
+    }
+
+    /// One accepted step of at most `h` (adaptive integrators may take less).
+    /// Returns the new point, the step taken and the suggested next step.
+    fn step(
+        &self,
+        ph: &PhaseRt,
+        cur: &Point,
+        h: f64,
+        t_land: Option<f64>,
+        phase: &crate::problem::Phase,
+        run: &mut Run,
+    ) -> Result<(Point, f64, f64), SimError> {
+        match ph.integrator {
+            Integrator::Rk4 => {
+                let (p, _, _) = self.fixed_step(ph, cur, h, t_land, run);
+                Ok((p, h, phase.step_s))
+            }
+            Integrator::DormandPrince {
+                rel_tol,
+                max_step_s,
+            } => {
+                let mut h = h.min(max_step_s);
+                let mut land =
+                    t_land.filter(|tl| (tl - cur.t - h).abs() <= 1e-12 * tl.abs().max(1.0));
+                loop {
+                    let (p, err, _) = self.fixed_step_dp(ph, cur, h, land, rel_tol, run);
+                    let factor = if err > 0.0 {
+                        (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+                    } else {
+                        5.0
+                    };
+                    if err <= 1.0 {
+                        return Ok((p, h, (h * factor).min(max_step_s)));
+                    }
+                    h *= factor.min(0.9);
+                    land = None;
+                    if h < 1e-10 * cur.t.abs().max(1.0) {
+                        return Err(SimError::StepTooSmall {
+                            phase: phase.name.clone(),
+                            time_s: cur.t,
+                            step_s: h,
+                        });
+                    }
+                }
+            }
+        }
+    }
+
+    /// One step of exactly `h` with the phase's integrator (no error control).
+    fn fixed_step(
+        &self,
+        ph: &PhaseRt,
+        cur: &Point,
+        h: f64,
+        t_land: Option<f64>,
+        run: &mut Run,
+    ) -> (Point, f64, f64) {
+        match ph.integrator {
+            Integrator::Rk4 => (self.rk4(ph, cur, h, t_land, run), 0.0, h),
+            Integrator::DormandPrince { rel_tol, .. } => {
+                let (p, err, _) = self.fixed_step_dp(ph, cur, h, t_land, rel_tol, run);
+                (p, err, h)
+            }
+        }
+    }
+
+    fn end_point(
+        &self,
+        ph: &PhaseRt,
+        cur: &Point,
+        h: f64,
+        t_land: Option<f64>,
+        y: Y,
+        run: &mut Run,
+    ) -> Point {
+        let t = t_land.unwrap_or(cur.t + h);
+        let tp = t - ph.t_start_s;
+        let mut ctx = cur.ctx.clone();
+        let f = ctx.eval(&self.env, ph, t, tp, &y);
+        run.evaluations += 1;
+        Point { t, tp, y, f, ctx }
+    }
+
+    fn rk4(&self, ph: &PhaseRt, cur: &Point, h: f64, t_land: Option<f64>, run: &mut Run) -> Point {
+        let mut c = cur.ctx.clone();
+        let (t, tp, y) = (cur.t, cur.tp, &cur.y);
+        let k1 = &cur.f;
+        let add = |a: &Y, k: &Y, s: f64| -> Y { std::array::from_fn(|i| a[i] + s * k[i]) };
+        let k2 = c.eval(
+            &self.env,
+            ph,
+            t + 0.5 * h,
+            tp + 0.5 * h,
+            &add(y, k1, 0.5 * h),
+        );
+        let k3 = c.eval(
+            &self.env,
+            ph,
+            t + 0.5 * h,
+            tp + 0.5 * h,
+            &add(y, &k2, 0.5 * h),
+        );
+        let k4 = c.eval(&self.env, ph, t + h, tp + h, &add(y, &k3, h));
+        run.evaluations += 3;
+        let y1: Y =
+            std::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        self.end_point(ph, cur, h, t_land, y1, run)
+    }
+
+    /// Dormand–Prince 5(4) step of exactly `h`; returns the 5th-order point and
+    /// the scaled error norm (≤ 1 accepts).
+    fn fixed_step_dp(
+        &self,
+        ph: &PhaseRt,
+        cur: &Point,
+        h: f64,
+        t_land: Option<f64>,
+        rel_tol: f64,
+        run: &mut Run,
+    ) -> (Point, f64, f64) {
+        const A: [[f64; 6]; 6] = [
+            [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+            [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+            [
+                19372.0 / 6561.0,
+                -25360.0 / 2187.0,
+                64448.0 / 6561.0,
+                -212.0 / 729.0,
+                0.0,
+                0.0,
+            ],
+            [
+                9017.0 / 3168.0,
+                -355.0 / 33.0,
+                46732.0 / 5247.0,
+                49.0 / 176.0,
+                -5103.0 / 18656.0,
+                0.0,
+            ],
+            [
+                35.0 / 384.0,
+                0.0,
+                500.0 / 1113.0,
+                125.0 / 192.0,
+                -2187.0 / 6784.0,
+                11.0 / 84.0,
+            ],
+        ];
+        const C: [f64; 6] = [1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
+        const E: [f64; 7] = [
+            71.0 / 57600.0,
+            0.0,
+            -71.0 / 16695.0,
+            71.0 / 1920.0,
+            -17253.0 / 339200.0,
+            22.0 / 525.0,
+            -1.0 / 40.0,
+        ];
+        let mut c = cur.ctx.clone();
+        let mut k = [[0.0f64; 7]; 7];
+        k[0] = cur.f;
+        let y = &cur.y;
+        for s in 0..5 {
+            let ys: Y =
+                std::array::from_fn(|i| y[i] + h * (0..=s).map(|j| A[s][j] * k[j][i]).sum::<f64>());
+            k[s + 1] = c.eval(&self.env, ph, cur.t + C[s] * h, cur.tp + C[s] * h, &ys);
+        }
+        run.evaluations += 5;
+        let y5: Y =
+            std::array::from_fn(|i| y[i] + h * (0..6).map(|j| A[5][j] * k[j][i]).sum::<f64>());
+        let p = self.end_point(ph, cur, h, t_land, y5, run);
+        k[6] = p.f;
+        let err: Y = std::array::from_fn(|i| h * (0..7).map(|j| E[j] * k[j][i]).sum::<f64>());
+        let scale = |a: f64, b: f64| 1e-9 * rel_tol + rel_tol * a.max(b);
+        let ep = (err[0].powi(2) + err[1].powi(2) + err[2].powi(2)).sqrt();
+        let ev = (err[3].powi(2) + err[4].powi(2) + err[5].powi(2)).sqrt();
+        let r0 = (y[0].powi(2) + y[1].powi(2) + y[2].powi(2)).sqrt();
+        let v0 = (y[3].powi(2) + y[4].powi(2) + y[5].powi(2)).sqrt();
+        let e = (ep / scale(r0, r0))
+            .max(ev / scale(v0, v0))
+            .max(err[6].abs() / scale(y[6].abs() + ph.vehicle.structure_mass_kg, 0.0));
+        (p, e, h)
+    }
+
+    /// Illinois regula falsi on the step length for the crossing of `ev`
+    /// within (0, h1]. Returns the point just past (or on) the crossing.
+    #[allow(clippy::too_many_arguments)]
+    fn locate(
+        &self,
+        ph: &PhaseRt,
+        cur: &Point,
+        ev: &Ev,
+        g0: f64,
+        h1: f64,
+        g1: f64,
+        run: &mut Run,
+    ) -> (Point, f64) {
+        let (mut a, mut ga) = (0.0, g0);
+        let (mut b, mut gb) = (h1, g1);
+        let mut pb: Option<Point> = None;
+        let mut side = 0i8;
+        for _ in 0..100 {
+            if gb == 0.0 || (b - a) <= 1e-12 * h1 {
+                break;
+            }
+            let mut h = b - gb * (b - a) / (gb - ga);
+            if !(h > a && h < b) {
+                h = 0.5 * (a + b);
+            }
+            let (p, _, _) = self.fixed_step(ph, cur, h, None, run);
+            let g = self.g(ev, &p);
+            if crossed(ga, g, Direction::Any) || g == 0.0 {
+                b = h;
+                gb = g;
+                pb = Some(p);
+                if side == -1 {
+                    ga *= 0.5;
+                }
+                side = -1;
+            } else {
+                a = h;
+                ga = g;
+                if side == 1 {
+                    gb *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        let p = match pb {
+            Some(p) => p,
+            None => self.fixed_step(ph, cur, b, None, run).0,
+        };
+        (p, b)
+    }
+}

@@ -1,0 +1,199 @@
+//! The catalogue of state variables: one name per output, usable for steering,
+//! tables, events, constraints and the trajectory output. Keys carry their unit
+//! (`altitude_m`, `alpha_deg`); values inside the simulator are SI and radians,
+//! and `display_scale` converts to the key's unit.
+
+/// When in a derivative evaluation a variable becomes known. Steering may use
+/// `State` variables only, aerodynamic tables `State` and `Attitude`, events
+/// and outputs everything. Checked when a problem is built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Level {
+    /// From time, position, velocity and mass alone (incl. atmosphere, orbit).
+    State,
+    /// Needs the attitude (steering) of the current instant.
+    Attitude,
+    /// Needs forces (aerodynamics, thrust, throttle).
+    Force,
+}
+
+const DEG: f64 = 180.0 / std::f64::consts::PI;
+
+macro_rules! catalogue {
+    ($( $v:ident => $key:literal, $level:ident, $scale:expr, $doc:literal; )*) => {
+        /// A named state variable.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub enum Var { $( #[doc = $doc] $v ),* }
+
+        impl Var {
+            /// Every variable, in output order.
+            pub const ALL: &'static [Var] = &[$(Var::$v),*];
+
+            /// The key used in problem files and outputs (unit suffix included).
+            pub fn key(self) -> &'static str { match self { $(Var::$v => $key),* } }
+
+            /// When the value becomes known in a derivative evaluation.
+            pub fn level(self) -> Level { match self { $(Var::$v => Level::$level),* } }
+
+            /// Factor from the SI value to the key's unit (180/π for `_deg`, else 1).
+            pub fn display_scale(self) -> f64 { match self { $(Var::$v => $scale),* } }
+
+            /// One-line description.
+            pub fn description(self) -> &'static str { match self { $(Var::$v => $doc),* } }
+        }
+    };
+}
+
+catalogue! {
+    Time => "time_s", State, 1.0, "time since launch";
+    TimeSincePhase => "time_since_phase_s", State, 1.0, "time since the current phase began";
+    PositionInertialX => "position_inertial_x_m", State, 1.0, "inertial position, x (Greenwich at t = 0)";
+    PositionInertialY => "position_inertial_y_m", State, 1.0, "inertial position, y";
+    PositionInertialZ => "position_inertial_z_m", State, 1.0, "inertial position, z (north pole)";
+    Radius => "radius_m", State, 1.0, "distance from the planet centre";
+    VelocityInertialX => "velocity_inertial_x_mps", State, 1.0, "inertial velocity, x";
+    VelocityInertialY => "velocity_inertial_y_mps", State, 1.0, "inertial velocity, y";
+    VelocityInertialZ => "velocity_inertial_z_mps", State, 1.0, "inertial velocity, z";
+    VelocityInertialNorm => "velocity_inertial_norm_mps", State, 1.0, "inertial speed";
+    PositionPlanetX => "position_planet_x_m", State, 1.0, "planet-fixed position, x";
+    PositionPlanetY => "position_planet_y_m", State, 1.0, "planet-fixed position, y";
+    PositionPlanetZ => "position_planet_z_m", State, 1.0, "planet-fixed position, z";
+    VelocityPlanetX => "velocity_planet_x_mps", State, 1.0, "planet-relative velocity in planet-fixed axes, x";
+    VelocityPlanetY => "velocity_planet_y_mps", State, 1.0, "planet-relative velocity in planet-fixed axes, y";
+    VelocityPlanetZ => "velocity_planet_z_mps", State, 1.0, "planet-relative velocity in planet-fixed axes, z";
+    VelocityPlanetNorm => "velocity_planet_norm_mps", State, 1.0, "planet-relative speed";
+    VelocityAtmosphereX => "velocity_atmosphere_x_mps", State, 1.0, "velocity relative to the air (wind included), inertial axes, x";
+    VelocityAtmosphereY => "velocity_atmosphere_y_mps", State, 1.0, "velocity relative to the air, inertial axes, y";
+    VelocityAtmosphereZ => "velocity_atmosphere_z_mps", State, 1.0, "velocity relative to the air, inertial axes, z";
+    VelocityAtmosphereNorm => "velocity_atmosphere_norm_mps", State, 1.0, "airspeed";
+    Altitude => "altitude_m", State, 1.0, "geodetic altitude above the spheroid";
+    GeopotentialAltitude => "geopotential_altitude_m", State, 1.0, "geopotential altitude R_A·h/(R_A + h)";
+    Latitude => "latitude_deg", State, DEG, "geodetic latitude";
+    Longitude => "longitude_deg", State, DEG, "planet-fixed longitude, east positive";
+    Downrange => "downrange_m", State, 1.0, "great-circle ground range from the launch site (equatorial radius)";
+    FlightPathInertial => "flight_path_angle_inertial_deg", State, DEG, "inertial flight-path angle (geocentric horizon)";
+    HeadingInertial => "heading_inertial_deg", State, DEG, "inertial heading (azimuth of the inertial velocity, from north)";
+    FlightPathRelative => "flight_path_angle_relative_deg", State, DEG, "planet-relative flight-path angle";
+    HeadingRelative => "heading_relative_deg", State, DEG, "planet-relative heading, from north";
+    Mass => "mass_kg", State, 1.0, "vehicle mass";
+    PropellantMass => "propellant_mass_kg", State, 1.0, "propellant remaining";
+    GravityX => "gravity_x_mps2", State, 1.0, "gravitational acceleration, inertial x";
+    GravityY => "gravity_y_mps2", State, 1.0, "gravitational acceleration, inertial y";
+    GravityZ => "gravity_z_mps2", State, 1.0, "gravitational acceleration, inertial z";
+    GravityNorm => "gravity_mps2", State, 1.0, "magnitude of the gravitational acceleration";
+    Temperature => "temperature_k", State, 1.0, "atmospheric temperature";
+    Pressure => "pressure_pa", State, 1.0, "atmospheric pressure";
+    Density => "density_kgpm3", State, 1.0, "atmospheric density";
+    SpeedOfSound => "speed_of_sound_mps", State, 1.0, "speed of sound";
+    Mach => "mach", State, 1.0, "Mach number";
+    DynamicPressure => "dynamic_pressure_pa", State, 1.0, "dynamic pressure ½ρV²";
+    SemiMajorAxis => "semi_major_axis_m", State, 1.0, "osculating semi-major axis (negative if hyperbolic)";
+    Eccentricity => "eccentricity", State, 1.0, "osculating eccentricity";
+    Inclination => "inclination_deg", State, DEG, "osculating inclination";
+    Raan => "raan_deg", State, DEG, "right ascension of the ascending node (inertial x axis)";
+    ArgumentOfPerigee => "argument_of_perigee_deg", State, DEG, "argument of perigee";
+    TrueAnomaly => "true_anomaly_deg", State, DEG, "true anomaly";
+    ApogeeAltitude => "apogee_altitude_m", State, 1.0, "apogee radius minus equatorial radius (infinite if unbound)";
+    PerigeeAltitude => "perigee_altitude_m", State, 1.0, "perigee radius minus equatorial radius";
+    SpecificEnergy => "specific_energy_jpkg", State, 1.0, "two-body orbital energy v²/2 − μ/r";
+    Roll => "roll_deg", Attitude, DEG, "inertial Euler roll angle relative to the launch frame";
+    Yaw => "yaw_deg", Attitude, DEG, "inertial Euler yaw angle relative to the launch frame";
+    Pitch => "pitch_deg", Attitude, DEG, "inertial Euler pitch angle (0 = launch vertical, −90 = horizontal downrange)";
+    AlphaDeg => "alpha_deg", Attitude, DEG, "angle of attack";
+    Sideslip => "sideslip_deg", Attitude, DEG, "sideslip angle";
+    Bank => "bank_deg", Attitude, DEG, "bank angle about the air-relative velocity";
+    Cd => "cd", Force, 1.0, "drag coefficient";
+    Cl => "cl", Force, 1.0, "lift coefficient";
+    Ca => "ca", Force, 1.0, "axial-force coefficient";
+    Cn => "cn", Force, 1.0, "normal-force coefficient";
+    Cy => "cy", Force, 1.0, "side-force coefficient";
+    AeroForceBodyX => "aero_force_body_x_n", Force, 1.0, "aerodynamic force, body x";
+    AeroForceBodyY => "aero_force_body_y_n", Force, 1.0, "aerodynamic force, body y";
+    AeroForceBodyZ => "aero_force_body_z_n", Force, 1.0, "aerodynamic force, body z";
+    Throttle => "throttle", Force, 1.0, "throttle setting (after the autothrottle)";
+    Thrust => "thrust_n", Force, 1.0, "thrust magnitude";
+    ThrustBodyX => "thrust_body_x_n", Force, 1.0, "thrust, body x";
+    ThrustBodyY => "thrust_body_y_n", Force, 1.0, "thrust, body y";
+    ThrustBodyZ => "thrust_body_z_n", Force, 1.0, "thrust, body z";
+    MassFlow => "mass_flow_kgps", Force, 1.0, "propellant mass flow (positive when burning)";
+    SensedAcceleration => "sensed_acceleration_mps2", Force, 1.0, "magnitude of the sensed (thrust + aero) acceleration";
+    SensedBodyX => "sensed_acceleration_body_x_mps2", Force, 1.0, "sensed acceleration, body x";
+    SensedBodyY => "sensed_acceleration_body_y_mps2", Force, 1.0, "sensed acceleration, body y";
+    SensedBodyZ => "sensed_acceleration_body_z_mps2", Force, 1.0, "sensed acceleration, body z";
+}
+
+/// Number of catalogue variables.
+pub const N_VARS: usize = Var::ALL.len();
+
+impl Var {
+    /// Looks a variable up by its key.
+    pub fn from_key(key: &str) -> Option<Var> {
+        Var::ALL.iter().copied().find(|v| v.key() == key)
+    }
+
+    /// Position of the variable in [`Var::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The variable the earlier rewrite's JSON format calls `name`.
+    pub fn from_legacy(name: &str) -> Option<Var> {
+        Some(match name {
+            "time" => Var::Time,
+            "time_since_event" => Var::TimeSincePhase,
+            "position1" => Var::PositionInertialX,
+            "position2" => Var::PositionInertialY,
+            "position3" => Var::PositionInertialZ,
+            "position_norm" => Var::Radius,
+            "position_planet1" => Var::PositionPlanetX,
+            "position_planet2" => Var::PositionPlanetY,
+            "position_planet3" => Var::PositionPlanetZ,
+            "altitude" => Var::Altitude,
+            "altitude_geopotential" => Var::GeopotentialAltitude,
+            "velocity1" => Var::VelocityInertialX,
+            "velocity2" => Var::VelocityInertialY,
+            "velocity3" => Var::VelocityInertialZ,
+            "velocity_norm" => Var::VelocityInertialNorm,
+            "velocity_planet1" => Var::VelocityPlanetX,
+            "velocity_planet2" => Var::VelocityPlanetY,
+            "velocity_planet3" => Var::VelocityPlanetZ,
+            "velocity_planet_norm" => Var::VelocityPlanetNorm,
+            "velocity_atmosphere1" => Var::VelocityAtmosphereX,
+            "velocity_atmosphere2" => Var::VelocityAtmosphereY,
+            "velocity_atmosphere3" => Var::VelocityAtmosphereZ,
+            "velocity_atmosphere_norm" => Var::VelocityAtmosphereNorm,
+            "gravity_acceleration1" => Var::GravityX,
+            "gravity_acceleration2" => Var::GravityY,
+            "gravity_acceleration3" => Var::GravityZ,
+            "gravity_acceleration_norm" => Var::GravityNorm,
+            "mass" => Var::Mass,
+            "propellant_mass" => Var::PropellantMass,
+            "temperature" => Var::Temperature,
+            "pressure" => Var::Pressure,
+            "density" => Var::Density,
+            "mach_number" => Var::Mach,
+            "dynamic_pressure" => Var::DynamicPressure,
+            "alpha" => Var::AlphaDeg,
+            "euler_angles_roll" => Var::Roll,
+            "euler_angles_yaw" => Var::Yaw,
+            "euler_angles_pitch" => Var::Pitch,
+            _ => return None,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_are_unique_and_round_trip() {
+        for (i, v) in Var::ALL.iter().enumerate() {
+            assert_eq!(v.index(), i);
+            assert_eq!(Var::from_key(v.key()), Some(*v));
+        }
+        let mut keys: Vec<_> = Var::ALL.iter().map(|v| v.key()).collect();
+        keys.sort();
+        keys.dedup();
+        assert_eq!(keys.len(), N_VARS);
+    }
+}
