@@ -324,8 +324,10 @@ impl Simulator {
         Ok(run)
     }
 
+    /// The phase's events; time-like targets are converted to absolute time.
     fn events(&self, pi: usize, ph: &PhaseRt) -> Vec<Ev> {
         let phase = &self.problem.phases[pi];
+        let abs = |var: Var, value: f64| if var == Var::TimeSincePhase { ph.t_start_s + value } else { value };
         let mut evs: Vec<Ev> = phase
             .ends
             .iter()
@@ -333,7 +335,7 @@ impl Simulator {
             .map(|(i, e)| Ev {
                 kind: EvKind::End(i),
                 var: e.var,
-                target: e.value,
+                target: abs(e.var, e.value),
                 dir: e.direction,
             })
             .collect();
@@ -354,16 +356,17 @@ impl Simulator {
         evs.push(Ev {
             kind: EvKind::TimeLimit,
             var: Var::TimeSincePhase,
-            target: phase.max_duration_s,
+            target: ph.t_start_s + phase.max_duration_s,
             dir: Direction::Increasing,
         });
         evs
     }
 
+    /// Event function; time-like events compare absolute times, so that a
+    /// step landed on the event time gives exactly zero.
     fn g(&self, ev: &Ev, p: &Point) -> f64 {
         match ev.var {
-            Var::Time => p.t - ev.target,
-            Var::TimeSincePhase => p.tp - ev.target,
+            Var::Time | Var::TimeSincePhase => p.t - ev.target,
             v => p.ctx.value(v, &self.env) - ev.target,
         }
     }
@@ -457,11 +460,10 @@ impl Simulator {
             let mut h = h_next;
             let mut t_land = None;
             for e in &evs {
-                let target_t = match e.var {
-                    Var::Time => e.target,
-                    Var::TimeSincePhase => ph.t_start_s + e.target,
-                    _ => continue,
-                };
+                if !is_time(e.var) {
+                    continue;
+                }
+                let target_t = e.target;
                 if target_t > cur.t && target_t - cur.t <= h {
                     h = target_t - cur.t;
                     t_land = Some(target_t);
