@@ -30,6 +30,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// List the state variables (keys with units) usable for steering, tables, events and constraints.
+    Variables,
 }
 
 /// Exit codes: 0 ok, 2 bad input, 3 simulation failed, 4 run ended early (impact, time limit).
@@ -37,6 +39,19 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Simulate { file, csv, json } => simulate(&file, csv.as_deref(), json),
+        Command::Variables => {
+            let mut out = String::new();
+            for v in post_opt::sim::vars::Var::ALL {
+                let usable = match v.level() {
+                    post_opt::sim::vars::Level::State => "steering, tables, events",
+                    post_opt::sim::vars::Level::Attitude => "tables, events",
+                    post_opt::sim::vars::Level::Force => "events",
+                };
+                out += &format!("{:<34} {:<26} {}\n", v.key(), usable, v.description());
+            }
+            emit(&out);
+            ExitCode::SUCCESS
+        }
     }
 }
 
@@ -71,13 +86,20 @@ fn simulate(file: &std::path::Path, csv: Option<&std::path::Path>, json: bool) -
         }
     }
     if json {
-        println!("{:#}", report::run_json(&source, &run));
+        emit(&format!("{:#}\n", report::run_json(&source, &run)));
     } else {
-        print!("{}", report::summary(&run));
+        emit(&report::summary(&run));
     }
     if run.status == post_opt::RunStatus::Completed {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(4)
     }
+}
+
+/// Writes to stdout; a closed pipe (`| head`) is not an error worth a panic.
+fn emit(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes()).and_then(|_| out.flush());
 }

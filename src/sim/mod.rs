@@ -327,7 +327,13 @@ impl Simulator {
     /// The phase's events; time-like targets are converted to absolute time.
     fn events(&self, pi: usize, ph: &PhaseRt) -> Vec<Ev> {
         let phase = &self.problem.phases[pi];
-        let abs = |var: Var, value: f64| if var == Var::TimeSincePhase { ph.t_start_s + value } else { value };
+        let abs = |var: Var, value: f64| {
+            if var == Var::TimeSincePhase {
+                ph.t_start_s + value
+            } else {
+                value
+            }
+        };
         let mut evs: Vec<Ev> = phase
             .ends
             .iter()

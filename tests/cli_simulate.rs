@@ -1,0 +1,88 @@
+//! The `simulate` command: summary table, JSON document, CSV trajectory, exit codes.
+
+mod common;
+
+use std::process::Command;
+
+fn post_opt() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_post-opt"))
+}
+
+#[test]
+fn json_has_the_documented_keys() {
+    let out = post_opt()
+        .arg("simulate")
+        .arg(common::repo("problems/shuttle_ascent.toml"))
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["status"], "completed");
+    let phases = doc["phases"].as_array().unwrap();
+    assert_eq!(phases.len(), 11);
+    assert_eq!(phases[6]["name"], "first_stage_burn");
+    assert_eq!(phases[6]["end_reason"], "propellant_mass_kg = 0");
+    let fin = &doc["final"];
+    for key in [
+        "time_s",
+        "altitude_m",
+        "mass_kg",
+        "propellant_mass_kg",
+        "flight_path_angle_inertial_deg",
+        "velocity_inertial_norm_mps",
+    ] {
+        assert!(fin[key].is_number(), "{key}");
+    }
+    assert_eq!(fin["position_inertial_m"].as_array().unwrap().len(), 3);
+    assert_eq!(fin["velocity_inertial_mps"].as_array().unwrap().len(), 3);
+    let v = fin["velocity_inertial_norm_mps"].as_f64().unwrap();
+    assert!((v - 7880.0).abs() < 1.0, "{v}");
+}
+
+#[test]
+fn csv_has_one_row_per_step_and_si_headers() {
+    let dir = std::env::temp_dir().join(format!("post-opt-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("traj.csv");
+    let out = post_opt()
+        .arg("simulate")
+        .arg(common::repo("problems/mitre_vertical_ascent.toml"))
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[0], "phase");
+    for k in [
+        "time_s",
+        "altitude_m",
+        "dynamic_pressure_pa",
+        "alpha_deg",
+        "mass_kg",
+    ] {
+        assert!(header.contains(&k), "{k}");
+    }
+    // 240 steps of 1 s plus the initial point
+    assert_eq!(lines.count(), 241);
+    let summary = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        summary.contains("vertical_ascent") && summary.contains("time_s = 240"),
+        "{summary}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_input_exits_with_code_2() {
+    let out = post_opt()
+        .arg("simulate")
+        .arg("no_such_problem.toml")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no_such_problem.toml"));
+}

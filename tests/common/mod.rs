@@ -1,0 +1,38 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use post_opt::problem::build;
+use post_opt::problem::file::ProblemFile;
+use post_opt::{Problem, Run, RunOptions, Simulator};
+
+/// Path of a file in the repository.
+pub fn repo(path: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+/// Path of a file in ../shared (the reference data beside the project).
+pub fn shared(path: &str) -> std::path::PathBuf {
+    repo("..").join("shared").join(path)
+}
+
+/// Loads a problem file of the repository.
+pub fn load(path: &str) -> Problem {
+    Problem::from_path(&repo(path)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Parses TOML text into the file struct (to be edited) and builds it.
+pub fn parse(text: &str) -> (Problem, ProblemFile) {
+    build::parse_toml("test.toml", text).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Builds an edited file struct.
+pub fn rebuild(file: &ProblemFile) -> Problem {
+    build::build("test.toml", "", file).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Flies a problem.
+pub fn fly(p: Problem, record: bool) -> Run {
+    Simulator::new(p)
+        .run(RunOptions { record })
+        .unwrap_or_else(|e| panic!("{e}"))
+}

@@ -1,0 +1,101 @@
+//! Bad input is a typed error naming the file, line:column and key.
+
+mod common;
+
+use post_opt::problem::build::parse_toml;
+
+fn error_of(edit: impl Fn(&str) -> String) -> String {
+    let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
+    let bad = edit(&text);
+    assert_ne!(bad, text, "the edit must change the file");
+    match parse_toml("shuttle.toml", &bad) {
+        Ok(_) => panic!("accepted a bad file"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn unknown_state_variable_is_located_with_a_suggestion() {
+    let e = error_of(|t| {
+        t.replacen(
+            "variable = \"time_since_phase_s\", c1 = -0.45585362",
+            "variable = \"time_since_fase_s\", c1 = -0.45585362",
+            1,
+        )
+    });
+    assert!(
+        e.starts_with("shuttle.toml:117:31: phase[2].steering.pitch.variable:"),
+        "{e}"
+    );
+    assert!(e.contains("did you mean 'time_since_phase_s'"), "{e}");
+}
+
+#[test]
+fn out_of_range_values_name_their_key() {
+    let e = error_of(|t| t.replacen("step_s = 10.0", "step_s = -10.0", 1));
+    assert!(
+        e.starts_with("shuttle.toml:138:10: phase[6].step_s: must be positive"),
+        "{e}"
+    );
+    let e = error_of(|t| t.replacen("throttle = 1.0", "throttle = 1.5", 1));
+    assert!(
+        e.contains("phase[0].throttle: must be within [0, 1]"),
+        "{e}"
+    );
+}
+
+#[test]
+fn unknown_keys_and_vehicles_are_rejected() {
+    let e = error_of(|t| t.replacen("isp_vac_s = 439.0", "isp_vac = 439.0", 1));
+    assert!(
+        e.starts_with("shuttle.toml:30:1: unknown field `isp_vac`"),
+        "{e}"
+    );
+    let e = error_of(|t| t.replacen("vehicle = \"second_stage\"", "vehicle = \"second_stag\"", 1));
+    assert!(
+        e.contains("no [[vehicle]] is named 'second_stag' (did you mean 'second_stage'?)"),
+        "{e}"
+    );
+}
+
+#[test]
+fn steering_cannot_depend_on_what_it_decides() {
+    let e = error_of(|t| {
+        t.replacen(
+            "variable = \"time_since_phase_s\", c1 = -0.45585362",
+            "variable = \"alpha_deg\", c1 = -0.45585362",
+            1,
+        )
+    });
+    assert!(e.contains("'alpha_deg' cannot be used for steering"), "{e}");
+}
+
+#[test]
+fn table_shape_must_match_its_axes() {
+    let e = error_of(|t| {
+        t.replacen(
+            "[0.18, 0.18, 0.2, 0.251, 0.495,",
+            "[0.18, 0.2, 0.251, 0.495,",
+            1,
+        )
+    });
+    assert!(
+        e.contains("vehicle[0].aero.cd.data: expected 12 entries"),
+        "{e}"
+    );
+}
+
+#[test]
+fn phases_need_an_end() {
+    let e = error_of(|t| t.replacen("end = { variable = \"time_s\", value = 25 }\n", "\n", 1));
+    assert!(
+        e.contains("phase 'pitch_over_1' needs an end condition"),
+        "{e}"
+    );
+}
+
+#[test]
+fn missing_file_is_an_io_error() {
+    let e = post_opt::Problem::from_path(std::path::Path::new("no/such/file.toml")).unwrap_err();
+    assert!(e.to_string().starts_with("no/such/file.toml:"), "{e}");
+}

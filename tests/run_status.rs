@@ -1,0 +1,148 @@
+//! How runs end: burnout inside a phase stops the thrust, ground impact and
+//! phase time limits end the run with a status, failures are errors.
+
+mod common;
+
+use post_opt::RunStatus;
+use post_opt::sim::EndReason;
+use post_opt::sim::vars::Var;
+
+const BASE: &str = r#"
+[planet]
+model = "spherical"
+[atmosphere]
+model = "us1962"
+[launch]
+latitude_deg = 10.0
+longitude_deg = 20.0
+azimuth_deg = 45.0
+[[vehicle]]
+name = "sounding_rocket"
+structure_mass_kg = 500.0
+propellant_mass_kg = 1500.0
+reference_area_m2 = 0.5
+aero.cd = 0.3
+[[vehicle.engine]]
+thrust_vac_n = 60000.0
+isp_vac_s = 250.0
+exit_area_m2 = 0.05
+"#;
+
+#[test]
+fn burnout_stops_thrust_and_impact_ends_the_run() {
+    let text = format!(
+        "{BASE}
+[[phase]]
+name = \"ballistic\"
+step_s = 0.5
+steering.pitch = {{ c0 = -5.0 }}
+end = {{ variable = \"time_s\", value = 5000.0 }}
+"
+    );
+    let run = common::fly(common::parse(&text).0, true);
+    assert_eq!(run.status, RunStatus::GroundImpact);
+    assert_eq!(run.phases[0].reason, EndReason::GroundImpact);
+    let end = run.final_state().unwrap();
+    assert!(
+        end.get(Var::Altitude).abs() < 1e-3,
+        "impact located at altitude {}",
+        end.get(Var::Altitude)
+    );
+    // Burnout at m_prop / mdot, located exactly; no thrust afterwards.
+    let t_burn = 1500.0 / (60000.0 / (250.0 * 9.806_65));
+    let after: Vec<_> = run
+        .trajectory
+        .iter()
+        .filter(|p| p.values[Var::Time.index()] > t_burn + 1e-9)
+        .collect();
+    assert!(!after.is_empty());
+    assert!(
+        after.iter().all(|p| p.values[Var::Thrust.index()] == 0.0
+            && p.values[Var::PropellantMass.index()] == 0.0)
+    );
+    let at = run
+        .trajectory
+        .iter()
+        .find(|p| (p.values[Var::Time.index()] - t_burn).abs() < 1e-9);
+    assert!(at.is_some(), "a trajectory point at burnout t = {t_burn}");
+}
+
+#[test]
+fn time_limit_ends_the_run_with_a_status() {
+    let text = format!(
+        "{BASE}
+[[phase]]
+name = \"waiting\"
+step_s = 1.0
+max_duration_s = 30.0
+end = {{ variable = \"altitude_m\", value = 1.0e7 }}
+[[phase]]
+name = \"never_flown\"
+end = {{ variable = \"time_since_phase_s\", value = 1.0 }}
+"
+    );
+    let run = common::fly(common::parse(&text).0, false);
+    assert_eq!(run.status, RunStatus::PhaseTimeLimit);
+    assert_eq!(run.phases.len(), 1);
+    assert_eq!(run.final_state().unwrap().get(Var::Time), 30.0);
+}
+
+#[test]
+fn non_time_events_are_located_to_tight_tolerance() {
+    let text = format!(
+        "{BASE}
+[[phase]]
+name = \"climb\"
+step_s = 2.0
+end = {{ variable = \"altitude_m\", value = 12345.0 }}
+[[phase]]
+name = \"to_mach_2\"
+end = {{ variable = \"mach\", value = 2.0, direction = \"increasing\" }}
+"
+    );
+    let run = common::fly(common::parse(&text).0, false);
+    assert_eq!(run.status, RunStatus::Completed);
+    assert!((run.phases[0].end.get(Var::Altitude) - 12345.0).abs() < 1e-6);
+    assert!((run.phases[1].end.get(Var::Mach) - 2.0).abs() < 1e-9);
+}
+
+#[test]
+fn zero_angle_of_attack_steering_flies_a_gravity_turn() {
+    let text = format!(
+        "{BASE}
+[[phase]]
+name = \"rise\"
+step_s = 0.2
+end = {{ variable = \"velocity_planet_norm_mps\", value = 60.0 }}
+[[phase]]
+name = \"kick\"
+steering.pitch = {{ c1 = -1.0 }}
+end = {{ variable = \"time_since_phase_s\", value = 3.0 }}
+[[phase]]
+name = \"gravity_turn\"
+steering.alpha = {{ c0 = 0.0 }}
+end = {{ variable = \"time_s\", value = 25.0 }}
+"
+    );
+    let run = common::fly(common::parse(&text).0, true);
+    let turn: Vec<_> = run.trajectory.iter().filter(|p| p.phase == 2).collect();
+    assert!(turn.len() > 10);
+    for p in &turn {
+        assert!(p.values[Var::AlphaDeg.index()].abs() < 1e-9);
+        assert!(p.values[Var::Cn.index()].abs() < 1e-12);
+    }
+    // The flight path bends over: the relative flight-path angle falls.
+    let g0 = turn[0].values[Var::FlightPathRelative.index()];
+    let g1 = turn.last().unwrap().values[Var::FlightPathRelative.index()];
+    assert!(g1 < g0 - 1e-3, "{g0} -> {g1}");
+    // Sideslip and bank, not named, continue at their values from the kick;
+    // pitch (an output in this mode) follows the velocity down.
+    let b0 = run.phases[1].end.get(Var::Sideslip);
+    assert!(
+        turn.iter()
+            .all(|p| (p.values[Var::Sideslip.index()] - b0).abs() < 1e-12)
+    );
+    let p0 = turn[0].values[Var::Pitch.index()];
+    let p1 = turn.last().unwrap().values[Var::Pitch.index()];
+    assert!(p1 < p0 - 1e-3, "pitch {p0} -> {p1}");
+}
