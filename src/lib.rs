@@ -4,6 +4,7 @@
 //! ([`problem`]); [`report`] turns runs into tables, JSON and CSV.
 
 pub mod models;
+pub mod optim;
 pub mod problem;
 pub mod report;
 pub mod sim;

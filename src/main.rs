@@ -1,10 +1,19 @@
-//! The `post-opt` command line: wires problem files, the simulator and reports.
+//! The `post-opt` command line: wires problem files, the simulator, the
+//! optimizers and the reports. Exit codes: 0 done, 2 bad input, 3 simulation
+//! failed, 4 the run ended early (impact, time limit), 5 not converged.
 
-use std::path::PathBuf;
+use std::io::BufRead;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Instant;
 
 use clap::{Parser, Subcommand};
-use post_opt::{Problem, RunOptions, Simulator, report};
+use post_opt::optim::{self, Method, Nlp, Settings};
+use post_opt::problem::build::parse_toml;
+use post_opt::problem::optimize::SimNlp;
+use post_opt::sim::vars::{Level, Var};
+use post_opt::{InputError, Problem, RunOptions, RunStatus, Simulator, report};
+use serde_json::{Value, json};
 
 #[derive(Parser)]
 #[command(
@@ -30,71 +39,80 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Optimize (or target) a problem as its [optimize] section says.
+    Solve {
+        file: PathBuf,
+        /// Override the method of the file.
+        #[arg(long, value_parser = parse_method)]
+        method: Option<Method>,
+        /// Print the result as JSON (iteration lines go to stderr).
+        #[arg(long)]
+        json: bool,
+        /// Write the problem file with the optimized values put in.
+        #[arg(long)]
+        write_solved: Option<PathBuf>,
+        /// Write the optimal trajectory as CSV.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+    },
+    /// Solve with several methods and compare them side by side.
+    Compare {
+        file: PathBuf,
+        /// Comma-separated methods.
+        #[arg(long, default_value = "sqp,pgm")]
+        methods: String,
+    },
+    /// Black-box server for outside optimizers: JSON lines {"x": [...]} on stdin,
+    /// one answer line {"ok", "f", "c"} each on stdout.
+    Eval {
+        file: PathBuf,
+        /// Print the variables, objective and constraints as JSON and exit.
+        #[arg(long)]
+        describe: bool,
+    },
     /// List the state variables (keys with units) usable for steering, tables, events and constraints.
     Variables,
 }
 
-/// Exit codes: 0 ok, 2 bad input, 3 simulation failed, 4 run ended early (impact, time limit).
+fn parse_method(s: &str) -> Result<Method, String> {
+    match s {
+        "sqp" => Ok(Method::Sqp),
+        "pgm" => Ok(Method::Pgm),
+        other => Err(format!("unknown method '{other}' (sqp or pgm)")),
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.command {
+    let result = match cli.command {
         Command::Simulate { file, csv, json } => simulate(&file, csv.as_deref(), json),
+        Command::Solve {
+            file,
+            method,
+            json,
+            write_solved,
+            csv,
+        } => solve(&file, method, json, write_solved.as_deref(), csv.as_deref()),
+        Command::Compare { file, methods } => compare(&file, &methods),
+        Command::Eval { file, describe } => eval_server(&file, describe),
         Command::Variables => {
             let mut out = String::new();
-            for v in post_opt::sim::vars::Var::ALL {
+            for v in Var::ALL {
                 let usable = match v.level() {
-                    post_opt::sim::vars::Level::State => "steering, tables, events",
-                    post_opt::sim::vars::Level::Attitude => "tables, events",
-                    post_opt::sim::vars::Level::Force => "events",
+                    Level::State => "steering, tables, events",
+                    Level::Attitude => "tables, events",
+                    Level::Force => "events",
                 };
                 out += &format!("{:<34} {:<26} {}\n", v.key(), usable, v.description());
             }
             emit(&out);
-            ExitCode::SUCCESS
-        }
-    }
-}
-
-fn simulate(file: &std::path::Path, csv: Option<&std::path::Path>, json: bool) -> ExitCode {
-    let problem = match Problem::from_path(file) {
-        Ok(p) => p,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            return ExitCode::from(2);
+            Ok(ExitCode::SUCCESS)
         }
     };
-    let source = problem.source.clone();
-    let sim = Simulator::new(problem);
-    let run = match sim.run(RunOptions {
-        record: csv.is_some(),
-    }) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("simulation failed: {e:#}");
-            return ExitCode::from(3);
-        }
-    };
-    if let Some(path) = csv {
-        let written = std::fs::File::create(path)
-            .map_err(|e| e.to_string())
-            .and_then(|f| {
-                report::write_csv(&run, std::io::BufWriter::new(f)).map_err(|e| e.to_string())
-            });
-        if let Err(e) = written {
-            eprintln!("error: {}: {e}", path.display());
-            return ExitCode::from(2);
-        }
-    }
-    if json {
-        emit(&format!("{:#}\n", report::run_json(&source, &run)));
-    } else {
-        emit(&report::summary(&run));
-    }
-    if run.status == post_opt::RunStatus::Completed {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(4)
-    }
+    result.unwrap_or_else(|e| {
+        eprintln!("error: {e:#}");
+        ExitCode::from(2)
+    })
 }
 
 /// Writes to stdout; a closed pipe (`| head`) is not an error worth a panic.
@@ -102,4 +120,207 @@ fn emit(text: &str) {
     use std::io::Write;
     let mut out = std::io::stdout().lock();
     let _ = out.write_all(text.as_bytes()).and_then(|_| out.flush());
+}
+
+fn write_csv(path: &Path, run: &post_opt::Run) -> Result<(), InputError> {
+    std::fs::File::create(path)
+        .map_err(|e| e.to_string())
+        .and_then(|f| report::write_csv(run, std::io::BufWriter::new(f)).map_err(|e| e.to_string()))
+        .map_err(|message| InputError::Io {
+            path: path.display().to_string(),
+            message,
+        })
+}
+
+fn simulate(file: &Path, csv: Option<&Path>, json: bool) -> Result<ExitCode, InputError> {
+    let problem = Problem::from_path(file)?;
+    let source = problem.source.clone();
+    let run = match Simulator::new(problem).run(RunOptions {
+        record: csv.is_some(),
+    }) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("simulation failed: {e:#}");
+            return Ok(ExitCode::from(3));
+        }
+    };
+    if let Some(path) = csv {
+        write_csv(path, &run)?;
+    }
+    if json {
+        emit(&format!("{:#}\n", report::run_json(&source, &run)));
+    } else {
+        emit(&report::summary(&run));
+    }
+    Ok(if run.status == RunStatus::Completed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(4)
+    })
+}
+
+/// Reads a TOML problem with an [optimize] section.
+fn load_nlp(file: &Path) -> Result<SimNlp, InputError> {
+    let name = file.display().to_string();
+    let text = std::fs::read_to_string(file).map_err(|e| InputError::Io {
+        path: name.clone(),
+        message: e.to_string(),
+    })?;
+    let (_, pf) = parse_toml(&name, &text)?;
+    SimNlp::new(&name, &text, &pf)
+}
+
+fn solve(
+    file: &Path,
+    method: Option<Method>,
+    json: bool,
+    write_solved: Option<&Path>,
+    csv: Option<&Path>,
+) -> Result<ExitCode, InputError> {
+    let nlp = load_nlp(file)?;
+    let mut settings: Settings = nlp.settings.clone();
+    if let Some(m) = method {
+        settings.method = m;
+    }
+    let print = |line: String| {
+        if json {
+            eprintln!("{line}")
+        } else {
+            emit(&format!("{line}\n"))
+        }
+    };
+    print(format!("method: {}", settings.method.name()));
+    print(report::optim::iteration_header());
+    let start = Instant::now();
+    let sol = optim::solve(&nlp, &settings, &mut |it| {
+        print(report::optim::iteration_line(it))
+    });
+    let wall = start.elapsed().as_secs_f64();
+    let run = nlp.run_at(&sol.x, csv.is_some()).ok();
+    if let (Some(path), Some(run)) = (csv, &run) {
+        write_csv(path, run)?;
+    }
+    if let Some(path) = write_solved {
+        let text = toml::to_string_pretty(&nlp.file_at(&sol.x)).map_err(|e| InputError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let header = format!(
+            "# Written by post-opt solve from {} ({}).\n",
+            file.display(),
+            sol.status.name()
+        );
+        std::fs::write(path, header + &text).map_err(|e| InputError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+    }
+    if json {
+        emit(&format!(
+            "{:#}\n",
+            report::optim::result_json(&nlp, &sol, run.as_ref(), wall)
+        ));
+    } else {
+        emit(&format!(
+            "\n{}",
+            report::optim::result_table(&nlp, &sol, run.as_ref())
+        ));
+        emit(&format!("wall time: {wall:.3} s\n"));
+    }
+    Ok(if sol.status == optim::Status::Converged {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(5)
+    })
+}
+
+fn compare(file: &Path, methods: &str) -> Result<ExitCode, InputError> {
+    let nlp = load_nlp(file)?;
+    let methods: Vec<Method> = methods
+        .split(',')
+        .map(|m| parse_method(m.trim()))
+        .collect::<Result<_, _>>()
+        .map_err(|message| InputError::Io {
+            path: "--methods".into(),
+            message,
+        })?;
+    let mut out = format!(
+        "{:<6} {:<20} {:>16} {:>12} {:>6} {:>6} {:>10}\n",
+        "method", "status", "objective", "max viol", "iter", "sims", "wall [s]"
+    );
+    let mut all = true;
+    for m in methods {
+        let mut settings = nlp.settings.clone();
+        settings.method = m;
+        let start = Instant::now();
+        let sol = optim::solve(&nlp, &settings, &mut |_| {});
+        let wall = start.elapsed().as_secs_f64();
+        all &= sol.status == optim::Status::Converged;
+        out += &format!(
+            "{:<6} {:<20} {:>16.6} {:>12.4e} {:>6} {:>6} {:>10.3}\n",
+            m.name(),
+            sol.status.name(),
+            sol.objective,
+            sol.max_violation,
+            sol.iterations,
+            sol.evaluations,
+            wall
+        );
+    }
+    emit(&out);
+    Ok(if all {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(5)
+    })
+}
+
+fn num(x: f64) -> Value {
+    serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number)
+}
+
+fn eval_server(file: &Path, describe: bool) -> Result<ExitCode, InputError> {
+    let nlp = load_nlp(file)?;
+    if describe {
+        let d = json!({
+            "variables": nlp.variables().iter().map(|v| json!({
+                "name": v.name, "initial": num(v.initial), "lower": num(v.lower), "upper": num(v.upper), "typical": num(v.typical)
+            })).collect::<Vec<_>>(),
+            "objective": nlp.objective().map_or(Value::Null, |o| json!({"name": o.name, "sense": if o.maximize { "maximize" } else { "minimize" }})),
+            "constraints": nlp.constraints().iter().map(|c| json!({"name": c.name, "kind": c.kind.name(), "scale": num(c.scale)})).collect::<Vec<_>>(),
+        });
+        emit(&format!("{d}\n"));
+        return Ok(ExitCode::SUCCESS);
+    }
+    let n = nlp.variables().len();
+    let stdin = std::io::stdin();
+    for line in stdin.lock().lines() {
+        let Ok(line) = line else { break };
+        if line.trim().is_empty() {
+            continue;
+        }
+        let answer = match serde_json::from_str::<Value>(&line) {
+            Err(e) => json!({"ok": false, "error": format!("bad JSON: {e}")}),
+            Ok(v) => match v
+                .get("x")
+                .and_then(Value::as_array)
+                .map(|a| a.iter().map(Value::as_f64).collect::<Option<Vec<f64>>>())
+            {
+                Some(Some(x)) if x.len() == n => match nlp.eval(&x) {
+                    Ok(e) => {
+                        let f = match nlp.objective() {
+                            Some(o) if o.maximize => num(-e.f),
+                            Some(_) => num(e.f),
+                            None => Value::Null,
+                        };
+                        json!({"ok": true, "f": f, "c": e.c.iter().map(|c| num(*c)).collect::<Vec<_>>()})
+                    }
+                    Err(err) => json!({"ok": false, "error": err.to_string()}),
+                },
+                _ => json!({"ok": false, "error": format!("expected {{\"x\": [{n} numbers]}}")}),
+            },
+        };
+        emit(&format!("{answer}\n"));
+    }
+    Ok(ExitCode::SUCCESS)
 }

@@ -9,14 +9,21 @@
 //!   printout, whose position at 15 s sits 0.5 m below its own printed
 //!   altitude (we match the altitude to 3 mm). Budgets: position 1 m,
 //!   velocity 1e-3 m/s, altitude 0.01 m, thrust 3 N, aero force 1 N.
-//! - t = 437.457 s (end of phase 10): the event time matches to 1e-5 s. The
-//!   state does not match to the printed digits: our vehicle is 117 m higher
-//!   (|r| − R) and 0.31 m/s slower, 5.8 kg heavier. The earlier rewrite was
-//!   153 m high. The cause is not found (integration error of our RK4 at
-//!   POST's steps is ~20 m; POST's printed altitude itself is 6 m off its
-//!   printed position). Budgets: position 150 m, velocity 0.7 m/s, mass 10 kg,
-//!   altitude 130 m, atmosphere values 3% (0.5 K), Mach 0.1%, α 0.01°,
-//!   throttle 1e-4, thrust 300 N, aero force 100 N.
+//! - t = 437.457 s (end of phase 10), flown as POST does (RK4 steps straddling
+//!   the autothrottle onset and table breakpoints: the JSON, or the TOML with
+//!   `locate_switches = false`): the event time matches to 1e-5 s. The state
+//!   does not match to the printed digits: our vehicle is 117 m higher
+//!   (|r| − R), 0.31 m/s slower and 5.8 kg heavier. The earlier rewrite was
+//!   153 m high. The cause is not found (POST's printed altitude itself is 6 m
+//!   off its printed position). Budgets: position 150 m, velocity 0.7 m/s,
+//!   mass 10 kg, altitude 130 m, atmosphere values 3% (0.5 K), Mach 0.1%,
+//!   α 0.01°, throttle 1e-4, thrust 300 N, aero force 100 N.
+//! - The same point with switches located (the TOML default, smooth for the
+//!   optimizer): the autothrottle onset inside a 10-s step is no longer
+//!   integrated across, which moves the end of phase 7 by −0.010 s toward the
+//!   step-converged solution (our RK4 at ¼ of POST's steps: 437.4471 s). Budget
+//!   as above but time 0.015 s, position 200 m (ours 158), velocity 1 m/s
+//!   (ours 0.74), mass 15 kg (ours 5.5).
 
 mod common;
 
@@ -25,6 +32,7 @@ use post_opt::sim::Snapshot;
 use post_opt::sim::vars::Var;
 
 struct Budget {
+    time_s: f64,
     pos_m: f64,
     vel_mps: f64,
     mass_kg: f64,
@@ -103,7 +111,7 @@ fn check_point(label: &str, s: &Snapshot, r: &toml::Value, b: &Budget) {
     .sqrt();
     close("position error", dp, 0.0, b.pos_m);
     close("velocity error", dv, 0.0, b.vel_mps);
-    close("time", s.get(Var::Time), f(r, "time_s"), 1e-5);
+    close("time", s.get(Var::Time), f(r, "time_s"), b.time_s);
     close("mass", s.get(Var::Mass), f(r, "mass_kg"), b.mass_kg);
     close(
         "propellant",
@@ -163,9 +171,10 @@ fn check_point(label: &str, s: &Snapshot, r: &toml::Value, b: &Budget) {
     close("aero z", s.get(Var::AeroForceBodyZ), aero[2], b.aero_n);
 }
 
-fn check_run(run: &Run) {
+fn check_run(run: &Run, located: bool) {
     let pts = reference();
     let early = Budget {
+        time_s: 1e-9,
         pos_m: 1.0,
         vel_mps: 1e-3,
         mass_kg: 0.2,
@@ -179,9 +188,10 @@ fn check_run(run: &Run) {
         aero_n: 1.0,
     };
     let late = Budget {
-        pos_m: 150.0,
-        vel_mps: 0.7,
-        mass_kg: 10.0,
+        time_s: if located { 0.015 } else { 1e-5 },
+        pos_m: if located { 200.0 } else { 150.0 },
+        vel_mps: if located { 1.0 } else { 0.7 },
+        mass_kg: if located { 15.0 } else { 10.0 },
         alt_m: 130.0,
         atm_rel: 0.03,
         temp_k: 0.5,
@@ -201,22 +211,33 @@ fn check_run(run: &Run) {
 
 #[test]
 fn toml_problem_reproduces_post() {
-    check_run(&common::fly(
-        common::load("problems/shuttle_ascent.toml"),
+    check_run(
+        &common::fly(common::load("problems/shuttle_ascent.toml"), true),
         true,
-    ));
+    );
+}
+
+#[test]
+fn toml_problem_flown_as_post_reproduces_post() {
+    let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
+    let (_, mut file) = common::parse(&text);
+    file.phases[0].locate_switches = Some(false);
+    check_run(&common::fly(common::rebuild(&file), true), false);
 }
 
 #[test]
 fn legacy_json_reproduces_post() {
     let p = post_opt::Problem::from_path(&common::shared("reference/post_shuttle_example.json"))
         .unwrap();
-    check_run(&common::fly(p, true));
+    check_run(&common::fly(p, true), false);
 }
 
 #[test]
 fn toml_and_json_fly_the_same_trajectory() {
-    let a = common::fly(common::load("problems/shuttle_ascent.toml"), false);
+    let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
+    let (_, mut file) = common::parse(&text);
+    file.phases[0].locate_switches = Some(false);
+    let a = common::fly(common::rebuild(&file), false);
     let b = common::fly(
         post_opt::Problem::from_path(&common::shared("reference/post_shuttle_example.json"))
             .unwrap(),

@@ -20,6 +20,29 @@ pub fn bracket(xs: &[f64], x: f64) -> (usize, f64) {
     (i, (x - xs[i]) / (xs[i + 1] - xs[i]))
 }
 
+/// Segment of `x` among breakpoints `xs`: 0 below the first, `xs.len()` at or
+/// above the last, k when xs[k−1] ≤ x < xs[k]. Segments 0 and `len` are the
+/// clamped (constant) ends.
+#[inline]
+pub fn segment(xs: &[f64], x: f64) -> usize {
+    xs.partition_point(|&b| b <= x)
+}
+
+/// Index and weight for `x` in a given segment: linear (extrapolated beyond
+/// the segment's ends if `x` has left it), constant in the end segments.
+#[inline]
+fn in_segment(xs: &[f64], seg: usize, x: f64) -> (usize, f64) {
+    let n = xs.len();
+    if n < 2 || seg == 0 {
+        return (0, 0.0);
+    }
+    if seg >= n {
+        return (n - 2, 1.0);
+    }
+    let i = seg - 1;
+    (i, (x - xs[i]) / (xs[i + 1] - xs[i]))
+}
+
 /// One table axis: the state variable it is indexed by and its breakpoints (SI).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Axis {
@@ -46,55 +69,51 @@ impl Table {
     /// Interpolated value; `value_of` gives the current value of an axis variable.
     #[inline]
     pub fn eval(&self, value_of: impl Fn(Var) -> f64) -> f64 {
-        match self.axes.len() {
-            0 => self.data[0],
-            1 => {
-                let a = &self.axes[0].breakpoints;
-                let (i, w) = bracket(a, value_of(self.axes[0].var));
-                if a.len() == 1 {
-                    self.data[0]
-                } else {
-                    self.data[i] * (1.0 - w) + self.data[i + 1] * w
+        self.eval_in(value_of, None)
+    }
+
+    /// Interpolated value with each axis held in a given segment (`segments`,
+    /// one per axis; `None` = the segment of the current value). Holding the
+    /// segments over an integration step keeps the right-hand side smooth; the
+    /// simulator locates the crossing of a breakpoint and then moves on.
+    #[inline]
+    pub fn eval_in(&self, value_of: impl Fn(Var) -> f64, segments: Option<&[usize]>) -> f64 {
+        let d = self.axes.len();
+        if d == 0 {
+            return self.data[0];
+        }
+        let mut idx = [0usize; 3];
+        let mut wts = [0.0f64; 3];
+        let mut stride = [0usize; 3];
+        let mut s = 1;
+        for k in (0..d).rev() {
+            stride[k] = s;
+            let xs = &self.axes[k].breakpoints;
+            s *= xs.len();
+            let x = value_of(self.axes[k].var);
+            let seg = segments.map_or_else(|| segment(xs, x), |sg| sg[k]);
+            let (i, w) = in_segment(xs, seg, x);
+            idx[k] = i;
+            wts[k] = if xs.len() == 1 { 0.0 } else { w };
+        }
+        let mut sum = 0.0;
+        for corner in 0..(1usize << d) {
+            let mut weight = 1.0;
+            let mut off = 0;
+            for k in 0..d {
+                let up = (corner >> k) & 1 == 1;
+                if up && self.axes[k].breakpoints.len() == 1 {
+                    weight = 0.0;
+                    break;
                 }
+                weight *= if up { wts[k] } else { 1.0 - wts[k] };
+                off += (idx[k] + usize::from(up)) * stride[k];
             }
-            _ => {
-                // General multilinear interpolation over up to 3 axes.
-                let mut idx = [0usize; 3];
-                let mut wts = [0.0f64; 3];
-                let mut stride = [0usize; 3];
-                let d = self.axes.len();
-                let mut s = 1;
-                for k in (0..d).rev() {
-                    stride[k] = s;
-                    s *= self.axes[k].breakpoints.len();
-                    let (i, w) = bracket(&self.axes[k].breakpoints, value_of(self.axes[k].var));
-                    idx[k] = i;
-                    wts[k] = if self.axes[k].breakpoints.len() == 1 {
-                        0.0
-                    } else {
-                        w
-                    };
-                }
-                let mut sum = 0.0;
-                for corner in 0..(1usize << d) {
-                    let mut weight = 1.0;
-                    let mut off = 0;
-                    for k in 0..d {
-                        let up = (corner >> k) & 1 == 1;
-                        if up && wts[k] == 0.0 {
-                            weight = 0.0;
-                            break;
-                        }
-                        weight *= if up { wts[k] } else { 1.0 - wts[k] };
-                        off += (idx[k] + usize::from(up)) * stride[k];
-                    }
-                    if weight != 0.0 {
-                        sum += weight * self.data[off];
-                    }
-                }
-                sum
+            if weight != 0.0 {
+                sum += weight * self.data[off];
             }
         }
+        sum
     }
 
     /// The state variables this table reads.
@@ -122,22 +141,38 @@ impl Coefficients {
         }
     }
 
-    /// (C_A, C_N, C_Y, C_D, C_L) at angle of attack `alpha_rad`.
+    /// (C_A, C_N, C_Y, C_D, C_L) at angle of attack `alpha_rad`; `segments`
+    /// holds every axis of the three tables in order (see [`Table::eval_in`]).
     #[inline]
-    pub fn body(&self, alpha_rad: f64, value_of: impl Fn(Var) -> f64 + Copy) -> [f64; 5] {
+    pub fn body(
+        &self,
+        alpha_rad: f64,
+        value_of: impl Fn(Var) -> f64 + Copy,
+        segments: Option<&[usize]>,
+    ) -> [f64; 5] {
         let (sa, ca_) = alpha_rad.sin_cos();
+        let [t0, t1, t2] = self.tables();
+        let (n0, n1) = (t0.axes.len(), t1.axes.len());
+        let (s0, s1, s2) = match segments {
+            Some(s) => (Some(&s[..n0]), Some(&s[n0..n0 + n1]), Some(&s[n0 + n1..])),
+            None => (None, None, None),
+        };
+        let (v0, v1, v2) = (
+            t0.eval_in(value_of, s0),
+            t1.eval_in(value_of, s1),
+            t2.eval_in(value_of, s2),
+        );
         match self {
-            Coefficients::LiftDrag { cd, cl, cy } => {
-                let d = cd.eval(value_of);
-                let l = cl.eval(value_of);
-                [d * ca_ - l * sa, d * sa + l * ca_, cy.eval(value_of), d, l]
-            }
-            Coefficients::AxialNormal { ca, cn, cy } => {
-                let a = ca.eval(value_of);
-                let n = cn.eval(value_of);
-                [a, n, cy.eval(value_of), a * ca_ + n * sa, n * ca_ - a * sa]
+            Coefficients::LiftDrag { .. } => [v0 * ca_ - v1 * sa, v0 * sa + v1 * ca_, v2, v0, v1],
+            Coefficients::AxialNormal { .. } => {
+                [v0, v1, v2, v0 * ca_ + v1 * sa, v1 * ca_ - v0 * sa]
             }
         }
+    }
+
+    /// Every axis of the three tables, in the order of the `segments` argument.
+    pub fn axes(&self) -> impl Iterator<Item = &Axis> + '_ {
+        self.tables().into_iter().flat_map(|t| t.axes.iter())
     }
 
     /// All tables, for dependency checks.

@@ -117,6 +117,46 @@ impl PropulsionSet {
         }
     }
 
+    /// |thrust + aero|/m − a_max at throttle `eta`: positive when the limit is exceeded.
+    #[inline]
+    pub fn excess(
+        &self,
+        eta: f64,
+        a_max_mps2: f64,
+        aero_body_n: &Vector3<f64>,
+        pressure_pa: f64,
+        mass_kg: f64,
+    ) -> f64 {
+        let a = self.vac_body_n / mass_kg;
+        let b = (aero_body_n - self.exit_body_m2 * pressure_pa) / mass_kg;
+        (a * eta + b).norm() - a_max_mps2
+    }
+
+    /// The throttle that puts |thrust + aero|/m exactly at `a_max` (not clamped
+    /// above; 0 when even zero thrust exceeds the limit).
+    #[inline]
+    pub fn throttle_at_limit(
+        &self,
+        a_max_mps2: f64,
+        aero_body_n: &Vector3<f64>,
+        pressure_pa: f64,
+        mass_kg: f64,
+    ) -> f64 {
+        let a = self.vac_body_n / mass_kg;
+        let b = (aero_body_n - self.exit_body_m2 * pressure_pa) / mass_kg;
+        let aa = a.norm_squared();
+        if aa == 0.0 {
+            return 0.0;
+        }
+        let ab = a.dot(&b);
+        let disc = ab * ab - aa * (b.norm_squared() - a_max_mps2 * a_max_mps2);
+        if disc < 0.0 {
+            0.0
+        } else {
+            ((-ab + disc.sqrt()) / aa).max(0.0)
+        }
+    }
+
     /// Largest throttle in [0, `eta_max`] that keeps |thrust + aero|/m ≤ `a_max`.
     /// Solves |η·a + b| = a_max with a = Σ T_vac û / m and b = (F_aero − p Σ A_e û)/m.
     #[inline]
@@ -128,21 +168,11 @@ impl PropulsionSet {
         pressure_pa: f64,
         mass_kg: f64,
     ) -> f64 {
-        let a = self.vac_body_n / mass_kg;
-        let b = (aero_body_n - self.exit_body_m2 * pressure_pa) / mass_kg;
-        if (a * eta_max + b).norm() <= a_max_mps2 {
+        if self.excess(eta_max, a_max_mps2, aero_body_n, pressure_pa, mass_kg) <= 0.0 {
             return eta_max;
         }
-        let aa = a.norm_squared();
-        if aa == 0.0 {
-            return eta_max;
-        }
-        let ab = a.dot(&b);
-        let disc = ab * ab - aa * (b.norm_squared() - a_max_mps2 * a_max_mps2);
-        if disc < 0.0 {
-            return 0.0;
-        }
-        ((-ab + disc.sqrt()) / aa).clamp(0.0, eta_max)
+        self.throttle_at_limit(a_max_mps2, aero_body_n, pressure_pa, mass_kg)
+            .clamp(0.0, eta_max)
     }
 }
 

@@ -576,6 +576,9 @@ impl Builder<'_> {
                 Some(d) => self.positive(d, &p.key("max_duration_s"))?,
                 None => prev.map_or(DEFAULT_MAX_DURATION_S, |pr| pr.max_duration_s),
             };
+            let locate_switches = pf
+                .locate_switches
+                .unwrap_or(prev.is_none_or(|pr| pr.locate_switches));
             let prev_steering = prev.map(|pr| pr.steering.clone()).unwrap_or_default();
             let steering = match &pf.steering {
                 Some(s) => self.steering(&prev_steering, s, &p.key("steering"))?,
@@ -600,6 +603,7 @@ impl Builder<'_> {
                 steering,
                 ends,
                 max_duration_s,
+                locate_switches,
             });
         }
         Ok(out)

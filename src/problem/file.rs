@@ -217,6 +217,10 @@ pub struct PhaseFile {
     /// Autothrottle: keep |sensed acceleration| at or below this (`inf` = off).
     pub max_sensed_acceleration_mps2: Option<f64>,
     pub max_duration_s: Option<f64>,
+    /// Locate aerodynamic-table breakpoint crossings and autothrottle on/off
+    /// exactly (default true): trajectories become smooth functions of the
+    /// inputs. `false` lets RK4 steps straddle them, as the original POST does.
+    pub locate_switches: Option<bool>,
     pub steering: Option<SteeringFile>,
     pub end: Option<EndsFile>,
 }

@@ -146,8 +146,11 @@ pub fn to_problem_file(name: &str, value: &Value) -> Result<ProblemFile, InputEr
         if i == 0 {
             first_globals = Some(merged.clone());
         }
+        // The earlier rewrite, like POST, lets RK4 steps straddle table
+        // breakpoints and autothrottle switches.
         let mut pf = PhaseFile {
             name: Some(format!("phase_{}", i + 1)),
+            locate_switches: Some(false),
             ..Default::default()
         };
         // A phase that gives vehicle data defines a new vehicle configuration.

@@ -6,6 +6,7 @@ pub mod build;
 pub mod error;
 pub mod file;
 pub mod legacy;
+pub mod optimize;
 
 use crate::models::atmosphere::Atmosphere;
 use crate::models::planet::Planet;
@@ -91,6 +92,8 @@ pub struct Phase {
     pub ends: Vec<EndCondition>,
     /// A phase lasting longer ends the run with a time-limit status.
     pub max_duration_s: f64,
+    /// Locate table-breakpoint crossings and autothrottle switches exactly.
+    pub locate_switches: bool,
 }
 
 /// A complete simulation problem.

@@ -1,5 +1,7 @@
 //! Reports of simulation results: terminal summary, JSON document, CSV trajectory.
 
+pub mod optim;
+
 use std::io::Write;
 
 use serde_json::{Map, Value, json};

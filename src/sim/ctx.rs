@@ -38,6 +38,13 @@ pub struct PhaseRt<'a> {
     pub burning: bool,
     pub t_start_s: f64,
     pub integrator: Integrator,
+    /// Hold the aerodynamic-table segments and the throttle mode below
+    /// (within a step); false only for the first evaluation of a phase.
+    pub frozen: bool,
+    /// Segment of every aerodynamic-table axis (see `Coefficients::axes`).
+    pub segments: Vec<usize>,
+    /// Autothrottle holding the acceleration limit (else at the commanded throttle).
+    pub limiting: bool,
 }
 
 /// Integrated state: position (3), velocity (3), propellant mass.
@@ -80,6 +87,8 @@ pub struct Ctx {
     pub mass_flow_kgps: f64,
     pub sensed_body: Vector3<f64>,
     pub accel: Vector3<f64>,
+    /// Autothrottle switching function: positive when the mode should change.
+    pub throttle_switch: f64,
     /// Highest level filled so far.
     level: Option<Level>,
 }
@@ -201,26 +210,40 @@ impl Ctx {
     /// Aerodynamics, throttle, thrust and the resulting accelerations.
     pub fn forces(&mut self, env: &Env, ph: &PhaseRt) {
         let veh = ph.vehicle;
+        let segments = if ph.frozen {
+            Some(ph.segments.as_slice())
+        } else {
+            None
+        };
         let coeffs = {
             let me = &*self;
-            veh.aero.body(self.alpha, |var| me.value(var, env))
+            veh.aero
+                .body(self.alpha, |var| me.value(var, env), segments)
         };
         self.coeffs = coeffs;
         let qs = self.q_pa * veh.reference_area_m2;
         self.aero_body_n = Vector3::new(-coeffs[0] * qs, coeffs[2] * qs, -coeffs[1] * qs);
+        self.throttle_switch = 0.0;
         if ph.burning {
-            let eta = if ph.max_sensed_acceleration_mps2.is_finite() {
-                ph.propulsion.limited_throttle(
-                    ph.throttle,
-                    ph.max_sensed_acceleration_mps2,
-                    &self.aero_body_n,
-                    self.atm.pressure_pa,
-                    self.mass_kg,
-                )
+            let (p, m, a_max) = (
+                self.atm.pressure_pa,
+                self.mass_kg,
+                ph.max_sensed_acceleration_mps2,
+            );
+            let prop = ph.propulsion;
+            let eta = if !a_max.is_finite() {
+                ph.throttle
+            } else if !ph.frozen {
+                prop.limited_throttle(ph.throttle, a_max, &self.aero_body_n, p, m)
+            } else if ph.limiting {
+                let eta = prop.throttle_at_limit(a_max, &self.aero_body_n, p, m);
+                self.throttle_switch = eta - ph.throttle;
+                eta
             } else {
+                self.throttle_switch = prop.excess(ph.throttle, a_max, &self.aero_body_n, p, m);
                 ph.throttle
             };
-            let th = ph.propulsion.thrust(eta, self.atm.pressure_pa);
+            let th = prop.thrust(eta, p);
             self.throttle = th.throttle;
             self.thrust_body_n = th.thrust_body_n;
             self.mass_flow_kgps = th.mass_flow_kgps;

@@ -158,6 +158,10 @@ enum EvKind {
     Depletion,
     Impact,
     TimeLimit,
+    /// A table axis leaving its held segment (index into `Coefficients::axes`).
+    Segment(usize),
+    /// The autothrottle switching on or off.
+    Throttle,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -300,6 +304,9 @@ impl Simulator {
                 burning: propulsion.has_engines() && y[6] > 0.0 && phase.throttle > 0.0,
                 t_start_s: t,
                 integrator: phase.integrator,
+                frozen: false,
+                segments: vec![0; vehicle.aero.axes().count()],
+                limiting: false,
             };
             let (outcome, end) = self.fly_phase(pi, &mut ph, t, y, &mut run, opts)?;
             t = end.t;
@@ -371,6 +378,9 @@ impl Simulator {
     /// Event function; time-like events compare absolute times, so that a
     /// step landed on the event time gives exactly zero.
     fn g(&self, ev: &Ev, p: &Point) -> f64 {
+        if ev.kind == EvKind::Throttle {
+            return p.ctx.throttle_switch;
+        }
         match ev.var {
             Var::Time | Var::TimeSincePhase => p.t - ev.target,
             v => p.ctx.value(v, &self.env) - ev.target,
@@ -394,6 +404,74 @@ impl Simulator {
         Ok(())
     }
 
+    /// Sets the held modes (table segments, autothrottle) from the values at `p`.
+    fn set_modes(&self, ph: &mut PhaseRt, p: &Point) {
+        for (seg, axis) in ph.segments.iter_mut().zip(ph.vehicle.aero.axes()) {
+            let xs = &axis.breakpoints;
+            let x = p.ctx.value(axis.var, &self.env);
+            // A located crossing usually lands exactly on the breakpoint: a tie
+            // means the held segment is being left across that breakpoint.
+            *seg = if !ph.frozen {
+                crate::models::aero::segment(xs, x)
+            } else if *seg < xs.len() && x == xs[*seg] {
+                *seg + 1
+            } else if *seg >= 1 && x == xs[*seg - 1] {
+                *seg - 1
+            } else {
+                crate::models::aero::segment(xs, x)
+            };
+        }
+        if ph.frozen {
+            if p.ctx.throttle_switch > 0.0 {
+                ph.limiting = !ph.limiting;
+            }
+        } else {
+            let a_max = ph.max_sensed_acceleration_mps2;
+            ph.limiting = ph.burning
+                && a_max.is_finite()
+                && ph.propulsion.excess(
+                    ph.throttle,
+                    a_max,
+                    &p.ctx.aero_body_n,
+                    p.ctx.atm.pressure_pa,
+                    p.ctx.mass_kg,
+                ) > 0.0;
+        }
+        ph.frozen = true;
+    }
+
+    /// Mode switches due between `cur` and `next`: an axis leaving its held
+    /// segment (crossing the breakpoint on that side) or the autothrottle
+    /// switching function turning positive.
+    fn switches(&self, ph: &PhaseRt, next: &Point, out: &mut Vec<Ev>) {
+        out.clear();
+        for (k, (seg, axis)) in ph.segments.iter().zip(ph.vehicle.aero.axes()).enumerate() {
+            let xs = &axis.breakpoints;
+            let now = crate::models::aero::segment(xs, next.ctx.value(axis.var, &self.env));
+            if now != *seg {
+                let (boundary, dir) = if now > *seg {
+                    (xs[*seg], Direction::Increasing)
+                } else {
+                    (xs[*seg - 1], Direction::Decreasing)
+                };
+                out.push(Ev {
+                    kind: EvKind::Segment(k),
+                    var: axis.var,
+                    target: boundary,
+                    dir,
+                });
+            }
+        }
+        if next.ctx.throttle_switch > 0.0 {
+            out.push(Ev {
+                kind: EvKind::Throttle,
+                var: Var::Throttle,
+                target: 0.0,
+                dir: Direction::Increasing,
+            });
+        }
+    }
+
     fn fly_phase(
         &self,
         pi: usize,
@@ -405,8 +483,9 @@ impl Simulator {
     ) -> Result<(PhaseOutcome, Point), SimError> {
         let phase = &self.problem.phases[pi];
         let mut ctx = Ctx::default();
+        // A first evaluation without held modes tells which modes hold at the start.
+        ph.frozen = false;
         let f = ctx.eval(&self.env, ph, t0, 0.0, &y0);
-        run.evaluations += 1;
         let mut cur = Point {
             t: t0,
             tp: 0.0,
@@ -414,6 +493,12 @@ impl Simulator {
             f,
             ctx,
         };
+        run.evaluations += 1;
+        if phase.locate_switches {
+            self.set_modes(ph, &cur);
+            cur.f = cur.ctx.eval(&self.env, ph, t0, 0.0, &y0);
+            run.evaluations += 1;
+        }
         self.check(&phase.name, &cur)?;
         if opts.record {
             run.trajectory.push(TrajectoryPoint {
@@ -452,8 +537,11 @@ impl Simulator {
             }
         }
         let mut g_cur: Vec<f64> = evs.iter().map(|e| self.g(e, &cur)).collect();
+        let mut pending: Vec<Ev> = Vec::with_capacity(ph.segments.len() + 1);
+        let mut recheck: Vec<Ev> = Vec::with_capacity(ph.segments.len() + 1);
         let mut h_next = phase.step_s;
         let mut steps = 0usize;
+        let mut grid_k: u64 = 1;
         loop {
             steps += 1;
             if steps > MAX_STEPS_PER_PHASE {
@@ -462,53 +550,106 @@ impl Simulator {
                     limit: MAX_STEPS_PER_PHASE,
                 });
             }
-            // Land exactly on the nearest time-like event.
+            // RK4 keeps the phase's step grid t0 + k·h: a located event or switch
+            // shortens the next step back onto it, so switches that appear or
+            // vanish with the inputs do not shift every later step.
             let mut h = h_next;
+            if matches!(ph.integrator, Integrator::Rk4) {
+                while t0 + grid_k as f64 * phase.step_s - cur.t <= 1e-12 * phase.step_s {
+                    grid_k += 1;
+                }
+                h = t0 + grid_k as f64 * phase.step_s - cur.t;
+            }
+            // Land exactly on the nearest time-like event.
             let mut t_land = None;
             for e in &evs {
-                if !is_time(e.var) {
-                    continue;
-                }
-                let target_t = e.target;
-                if target_t > cur.t && target_t - cur.t <= h {
-                    h = target_t - cur.t;
-                    t_land = Some(target_t);
+                if is_time(e.var) && e.target > cur.t && e.target - cur.t <= h {
+                    h = e.target - cur.t;
+                    t_land = Some(e.target);
                 }
             }
             let (next, h_used, h_suggest) = self.step(ph, &cur, h, t_land, phase, run)?;
             self.check(&phase.name, &next)?;
-            // Events crossed during the step.
-            let mut best: Option<(usize, Point, f64)> = None;
-            for (i, e) in evs.iter().enumerate() {
+            // The earliest of the events and mode switches crossed during the step.
+            if phase.locate_switches {
+                self.switches(ph, &next, &mut pending);
+            }
+            let mut best: Option<(Ev, Point, f64)> = None;
+            // A pending switch starts on the valid side of its boundary by
+            // construction (a located switch may sit exactly on it).
+            let start_side = |e: &Ev| {
+                let g = self.g(e, &cur);
+                if e.dir == Direction::Increasing {
+                    g.min(-f64::MIN_POSITIVE)
+                } else {
+                    g.max(f64::MIN_POSITIVE)
+                }
+            };
+            let candidates = evs
+                .iter()
+                .zip(g_cur.iter().copied())
+                .chain(pending.iter().map(|e| (e, start_side(e))));
+            for (e, g0) in candidates {
                 let g1 = self.g(e, &next);
-                if !crossed(g_cur[i], g1, e.dir) {
+                if !crossed(g0, g1, e.dir) {
                     continue;
                 }
-                if is_time(e.var) {
+                if is_time(e.var) && !matches!(e.kind, EvKind::Segment(_)) {
                     if best.as_ref().is_none_or(|b| b.2 > h_used) {
-                        best = Some((i, next.clone(), h_used));
+                        best = Some((*e, next.clone(), h_used));
                     }
                     continue;
                 }
                 let hb = best.as_ref().map_or(h_used, |b| b.2);
                 let g_end = if hb < h_used {
-                    let (p, _, _) = self.fixed_step(ph, &cur, hb, None, run);
-                    self.g(e, &p)
+                    self.g(e, &self.fixed_step(ph, &cur, hb, None, run).0)
                 } else {
                     g1
                 };
-                if !crossed(g_cur[i], g_end, e.dir) {
+                if !crossed(g0, g_end, e.dir) {
                     continue;
                 }
-                let (p, hs) = self.locate(ph, &cur, e, g_cur[i], hb, g_end, run);
-                best = Some((i, p, hs));
+                let (p, hs) = self.locate(ph, &cur, e, g0, hb, g_end, run);
+                best = Some((*e, p, hs));
             }
-            let Some((i, mut p, _)) = best else {
-                g_cur
-                    .iter_mut()
-                    .zip(&evs)
-                    .for_each(|(g, e)| *g = self.g(e, &next));
-                cur = next;
+            // A held segment can be left and re-entered within one step (the
+            // endpoints then agree): any axis found out of its segment at the
+            // located point crossed earlier, so locate that crossing instead.
+            if phase.locate_switches {
+                let mut guard = 0;
+                while let Some((hit, p, hp)) = &best {
+                    guard += 1;
+                    if guard > 2 * ph.segments.len() + 2 {
+                        break;
+                    }
+                    self.switches(ph, p, &mut recheck);
+                    let earlier = recheck
+                        .iter()
+                        .filter(|e| !(e.var == hit.var && e.target == hit.target))
+                        .map(|e| (e, start_side(e)))
+                        .find(|(e, g0)| crossed(*g0, self.g(e, p), e.dir));
+                    let Some((e, g0)) = earlier else { break };
+                    let (e, g_end, h1) = (*e, self.g(e, p), *hp);
+                    let (q, hq) = self.locate(ph, &cur, &e, g0, h1, g_end, run);
+                    best = Some((e, q, hq));
+                }
+            }
+            let Some((hit, mut p, _)) = best else {
+                if !pending.is_empty() {
+                    // (Not expected: a held segment left without a sign change.)
+                    let mut n = next;
+                    self.set_modes(ph, &n);
+                    n.f = n.ctx.eval(&self.env, ph, n.t, n.tp, &n.y);
+                    run.evaluations += 1;
+                    g_cur = evs.iter().map(|e| self.g(e, &n)).collect();
+                    cur = n;
+                } else {
+                    g_cur
+                        .iter_mut()
+                        .zip(&evs)
+                        .for_each(|(g, e)| *g = self.g(e, &next));
+                    cur = next;
+                }
                 h_next = h_suggest;
                 if opts.record {
                     run.trajectory.push(TrajectoryPoint {
@@ -518,23 +659,37 @@ impl Simulator {
                 }
                 continue;
             };
-            // Which events are met at the located point.
-            let tol = |e: &Ev| 1e-9 * (1.0 + e.target.abs());
-            let met: Vec<bool> = evs
-                .iter()
-                .enumerate()
-                .map(|(j, e)| {
-                    j == i
-                        || crossed(g_cur[j], self.g(e, &p), e.dir)
-                        || self.g(e, &p).abs() <= tol(e)
-                })
-                .collect();
             if opts.record {
                 run.trajectory.push(TrajectoryPoint {
                     phase: pi,
                     values: p.ctx.snapshot(&self.env),
                 });
             }
+            if matches!(hit.kind, EvKind::Segment(_) | EvKind::Throttle) {
+                // Change of held mode: continue from the located point.
+                if hit.kind == EvKind::Throttle && p.ctx.throttle_switch <= 0.0 {
+                    ph.limiting = !ph.limiting;
+                }
+                self.set_modes(ph, &p);
+                p.f = p.ctx.eval(&self.env, ph, p.t, p.tp, &p.y);
+                run.evaluations += 1;
+                g_cur = evs.iter().map(|e| self.g(e, &p)).collect();
+                cur = p;
+                h_next = h_suggest;
+                continue;
+            }
+            // Which events are met at the located point.
+            let tol = |e: &Ev| 1e-9 * (1.0 + e.target.abs());
+            let met: Vec<bool> = evs
+                .iter()
+                .zip(&g_cur)
+                .map(|(e, g0)| {
+                    e.kind == hit.kind
+                        || crossed(*g0, self.g(e, &p), e.dir)
+                        || self.g(e, &p).abs() <= tol(e)
+                })
+                .collect();
+            let is_met = |k: EvKind| evs.iter().zip(&met).any(|(e, m)| *m && e.kind == k);
             let end_event = evs
                 .iter()
                 .zip(&met)
@@ -542,11 +697,7 @@ impl Simulator {
                 .map(|(e, _)| e.kind)
                 .find(|k| matches!(k, EvKind::End(_)));
             if let Some(EvKind::End(j)) = end_event {
-                if met
-                    .iter()
-                    .zip(&evs)
-                    .any(|(m, e)| *m && e.kind == EvKind::Depletion)
-                {
+                if is_met(EvKind::Depletion) {
                     p.y[6] = 0.0;
                 }
                 let e = &phase.ends[j];
@@ -560,18 +711,10 @@ impl Simulator {
                     steps,
                 );
             }
-            if met
-                .iter()
-                .zip(&evs)
-                .any(|(m, e)| *m && e.kind == EvKind::Impact)
-            {
+            if is_met(EvKind::Impact) {
                 return finish(EndReason::GroundImpact, p, steps);
             }
-            if met
-                .iter()
-                .zip(&evs)
-                .any(|(m, e)| *m && e.kind == EvKind::TimeLimit)
-            {
+            if is_met(EvKind::TimeLimit) {
                 return finish(
                     EndReason::TimeLimit {
                         max_duration_s: phase.max_duration_s,
@@ -582,6 +725,7 @@ impl Simulator {
             }
             // Burnout inside the phase: engines off, continue.
             ph.burning = false;
+            ph.limiting = false;
             p.y[6] = 0.0;
             p.f = p.ctx.eval(&self.env, ph, p.t, p.tp, &p.y);
             run.evaluations += 1;
@@ -798,7 +942,10 @@ impl Simulator {
                 break;
             }
             let mut h = b - gb * (b - a) / (gb - ga);
-            if !(h > a && h < b) {
+            // Bisect when the secant is unusable: outside the bracket, or one end
+            // value negligible (a crossing that starts exactly on its boundary).
+            let negligible = ga.abs() < 1e-10 * gb.abs() || gb.abs() < 1e-10 * ga.abs();
+            if !(h > a && h < b) || negligible {
                 h = 0.5 * (a + b);
             }
             let (p, _, _) = self.fixed_step(ph, cur, h, None, run);

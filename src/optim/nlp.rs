@@ -1,0 +1,137 @@
+//! The nonlinear program as the solvers see it: a black box x ↦ (f, c) with
+//! bounds and scales. Knows nothing of rockets.
+
+/// One independent variable.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VarInfo {
+    pub name: String,
+    pub initial: f64,
+    pub lower: f64,
+    pub upper: f64,
+    /// Typical size: variables are scaled by it, finite-difference steps are relative to it.
+    pub typical: f64,
+}
+
+/// Constraint kinds; inequalities are in `c ≤ 0` form.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ConKind {
+    Eq,
+    Ineq,
+}
+
+impl ConKind {
+    /// `eq` or `ineq`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ConKind::Eq => "eq",
+            ConKind::Ineq => "ineq",
+        }
+    }
+}
+
+/// One constraint: `c = 0` or `c ≤ 0`, satisfied when |c| (or c) ≤ `scale`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConInfo {
+    pub name: String,
+    pub kind: ConKind,
+    /// Tolerance; constraints are scaled by it.
+    pub scale: f64,
+}
+
+/// Objective description; `None` in [`Nlp::objective`] means pure targeting.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjInfo {
+    pub name: String,
+    /// True when the user maximizes (f is then the negated value).
+    pub maximize: bool,
+    /// Objective scale (a typical size of its changes); `None` = from the first evaluation.
+    pub scale: Option<f64>,
+}
+
+/// Result of one evaluation: `f` in minimization form (0 when targeting).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Eval {
+    pub f: f64,
+    pub c: Vec<f64>,
+}
+
+/// A failed evaluation (e.g. the simulation could not be flown).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct EvalError(pub String);
+
+/// A nonlinear program over a black-box function.
+pub trait Nlp: Sync {
+    fn variables(&self) -> &[VarInfo];
+    fn constraints(&self) -> &[ConInfo];
+    fn objective(&self) -> Option<&ObjInfo>;
+    /// Evaluates at `x` (unscaled). Must not panic.
+    fn eval(&self, x: &[f64]) -> Result<Eval, EvalError>;
+}
+
+/// Scaled view of an [`Nlp`]: x̂ = x / typical, ĉ = c / scale, f̂ = f / f_scale.
+pub(crate) struct Scaled<'a> {
+    pub nlp: &'a dyn Nlp,
+    pub typ: Vec<f64>,
+    pub cs: Vec<f64>,
+    pub fs: f64,
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+    pub eq: Vec<bool>,
+}
+
+impl<'a> Scaled<'a> {
+    pub fn new(nlp: &'a dyn Nlp, f0: f64) -> Self {
+        let vars = nlp.variables();
+        let typ: Vec<f64> = vars.iter().map(|v| v.typical).collect();
+        let fs = match nlp.objective() {
+            None => 1.0,
+            Some(o) => o.scale.unwrap_or_else(|| f0.abs().max(1e-12)),
+        };
+        Scaled {
+            nlp,
+            lower: vars.iter().zip(&typ).map(|(v, t)| v.lower / t).collect(),
+            upper: vars.iter().zip(&typ).map(|(v, t)| v.upper / t).collect(),
+            typ,
+            cs: nlp.constraints().iter().map(|c| c.scale).collect(),
+            fs,
+            eq: nlp
+                .constraints()
+                .iter()
+                .map(|c| c.kind == ConKind::Eq)
+                .collect(),
+        }
+    }
+
+    pub fn unscale(&self, xh: &[f64]) -> Vec<f64> {
+        xh.iter().zip(&self.typ).map(|(a, t)| a * t).collect()
+    }
+
+    /// Scaled evaluation.
+    pub fn eval(&self, xh: &[f64]) -> Result<Eval, EvalError> {
+        let e = self.nlp.eval(&self.unscale(xh))?;
+        if !e.f.is_finite() || e.c.iter().any(|v| !v.is_finite()) {
+            return Err(EvalError("non-finite objective or constraint".into()));
+        }
+        Ok(Eval {
+            f: e.f / self.fs,
+            c: e.c.iter().zip(&self.cs).map(|(c, s)| c / s).collect(),
+        })
+    }
+
+    /// Largest scaled violation (≤ 1 = within tolerance).
+    pub fn violation(&self, c: &[f64]) -> f64 {
+        c.iter()
+            .zip(&self.eq)
+            .map(|(c, eq)| if *eq { c.abs() } else { c.max(0.0) })
+            .fold(0.0, f64::max)
+    }
+
+    /// ℓ1 norm of the violations.
+    pub fn violation_l1(&self, c: &[f64]) -> f64 {
+        c.iter()
+            .zip(&self.eq)
+            .map(|(c, eq)| if *eq { c.abs() } else { c.max(0.0) })
+            .sum()
+    }
+}

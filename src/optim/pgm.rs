@@ -1,0 +1,243 @@
+//! POST's projected-gradient method (see ../shared/PGM.md), in scaled
+//! variables with W = I. Each iteration:
+//! 1. active set P: all equalities, and inequalities violated or within
+//!    their tolerance of the bound; an inequality whose multiplier says the
+//!    cost improves by moving into the feasible side leaves it (Rosen);
+//! 2. correction Δu_c = −Pᵀ(PPᵀ)⁻¹ĉ (minimum-norm Newton step);
+//! 3. optimization Δu_o = −K (I − Pᵀ(PPᵀ)⁻¹P) g, K from the desired cost
+//!    change Δφ_d = K‖g_p‖² (POST's "desired change in cost");
+//! 4. a one-dimensional search on α in u + Δu_c + αΔu_o (α ∈ {0, ½, 1, 2} and
+//!    the minimum of a quadratic through them) picks the lowest cost whose
+//!    violation does not exceed the correction-only point's or ten tolerances
+//!    (the next iteration's correction removes the rest);
+//! 5. per-variable caps scale the whole step (direction kept).
+//!
+//! Choices where PGM.md leaves room: Δφ_d starts at 1e-3 of the scaled cost
+//! and follows the achieved change (×1.5, at most 10×/iteration); the merit
+//! of step 4 is a filter (cost subject to no worse violation) rather than a
+//! fixed-weight penalty, which needs no weights and keeps POST's intent that
+//! the optimization step not disturb the constraints. Converged when all
+//! constraints are within tolerance and the scaled projected gradient
+//! ‖g_p‖∞ ≤ tolerance (the same measure as SQP's), or the cost changed by
+//! less than 1e-9 (scaled) for three iterations.
+
+use faer::Mat;
+use faer::linalg::solvers::Solve;
+
+use super::fd::sensitivities;
+use super::{Iteration, Nlp, Settings, Solution, Status, Tracker, dot, norm_inf};
+
+/// Runs the projected-gradient method.
+pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Iteration)) -> Solution {
+    let (mut tr, mut xh, mut e) = match Tracker::start(nlp) {
+        Ok(s) => s,
+        Err(sol) => return sol,
+    };
+    let n = xh.len();
+    let targeting = nlp.objective().is_none();
+    let mut desired = 1e-3 * e.f.abs().max(1e-6);
+    let mut small_changes = 0;
+    let mut last_step = 0.0;
+    for k in 0..settings.max_iterations {
+        let sens = match sensitivities(&tr.sc, &xh, &e, settings.fd, settings.step()) {
+            Ok(s) => s,
+            Err(err) => {
+                tr.log(observer, k, &e, f64::NAN, last_step);
+                return tr.finish(
+                    Status::SimulationFailed,
+                    format!("finite differences failed: {err}"),
+                    k,
+                );
+            }
+        };
+        tr.evaluations += sens.evaluations;
+        let g: Vec<f64> = if targeting {
+            vec![0.0; n]
+        } else {
+            sens.grad.clone()
+        };
+        // Active set with Rosen's rule.
+        let mut active: Vec<usize> = (0..e.c.len())
+            .filter(|&i| tr.sc.eq[i] || e.c[i] >= -1.0)
+            .collect();
+        let (mut p, mut lam) = project(&sens.jac, &active, &g);
+        loop {
+            let drop = active
+                .iter()
+                .enumerate()
+                .find(|(k, i)| !tr.sc.eq[**i] && e.c[**i] < 0.0 && lam[*k] < 0.0)
+                .map(|(k, _)| k);
+            match drop {
+                Some(k) => {
+                    active.remove(k);
+                    (p, lam) = project(&sens.jac, &active, &g);
+                }
+                None => break,
+            }
+        }
+        let c_act: Vec<f64> = active.iter().map(|&i| e.c[i]).collect();
+        // g_p = g − Pᵀλ
+        let mut gp = g.clone();
+        for (r, l) in p.iter().zip(&lam) {
+            for (x, v) in gp.iter_mut().zip(r) {
+                *x -= l * v;
+            }
+        }
+        let du_c = min_norm_correction(&p, &c_act);
+        let viol = tr.sc.violation(&e.c);
+        let gpn = norm_inf(&gp);
+        let opt = if targeting { 0.0 } else { gpn };
+        tr.log(observer, k, &e, opt, last_step);
+        if viol <= 1.0 && (targeting || opt <= settings.optimality_tolerance || small_changes >= 3)
+        {
+            return tr.finish(
+                Status::Converged,
+                "constraints met and projected gradient small",
+                k,
+            );
+        }
+        let gp2 = dot(&gp, &gp);
+        let du_o: Vec<f64> = if targeting || gp2 == 0.0 {
+            vec![0.0; n]
+        } else {
+            let kk = desired / gp2;
+            gp.iter().map(|v| -kk * v).collect()
+        };
+        let cap = settings.max_step;
+        let (lower, upper) = (tr.sc.lower.clone(), tr.sc.upper.clone());
+        let trial = |alpha: f64| -> Vec<f64> {
+            let mut d: Vec<f64> = du_c.iter().zip(&du_o).map(|(a, b)| a + alpha * b).collect();
+            let dn = norm_inf(&d);
+            if dn > cap {
+                d.iter_mut().for_each(|v| *v *= cap / dn);
+            }
+            xh.iter()
+                .zip(&d)
+                .enumerate()
+                .map(|(j, (x, di))| (x + di).clamp(lower[j], upper[j]))
+                .collect()
+        };
+        let mut tried: Vec<(f64, Vec<f64>, super::Eval)> = Vec::new();
+        let alphas: &[f64] = if targeting {
+            &[0.0]
+        } else {
+            &[0.0, 0.5, 1.0, 2.0]
+        };
+        for &a in alphas {
+            let xt = trial(a);
+            tr.evaluations += 1;
+            if let Ok(et) = tr.sc.eval(&xt) {
+                tr.offer(&xt, &et);
+                tried.push((a, xt, et));
+            }
+        }
+        if !targeting && tried.len() == 4 {
+            // Minimum of the quadratic through α = 0, 1, 2 in cost.
+            let (f0, f1, f2) = (tried[0].2.f, tried[2].2.f, tried[3].2.f);
+            let curv = f2 - 2.0 * f1 + f0;
+            if curv > 0.0 {
+                let a = (0.5 * (3.0 * f0 - 4.0 * f1 + f2) / curv).clamp(0.0, 4.0);
+                if ![0.0, 0.5, 1.0, 2.0].contains(&a) {
+                    let xt = trial(a);
+                    tr.evaluations += 1;
+                    if let Ok(et) = tr.sc.eval(&xt) {
+                        tr.offer(&xt, &et);
+                        tried.push((a, xt, et));
+                    }
+                }
+            }
+        }
+        // Filter: lowest cost among trials no more violated than the correction alone.
+        let Some(v_corr) = tried
+            .iter()
+            .find(|t| t.0 == 0.0)
+            .map(|t| tr.sc.violation(&t.2.c))
+        else {
+            // Even the correction alone failed: shorten everything.
+            return tr.finish(
+                Status::LineSearchFailed,
+                "the correction step could not be simulated",
+                k + 1,
+            );
+        };
+        // Up to ten tolerances: the next iteration's correction step removes it.
+        let limit = v_corr.max(10.0);
+        let Some((alpha, xt, et)) = tried
+            .into_iter()
+            .filter(|t| tr.sc.violation(&t.2.c) <= limit)
+            .min_by(|a, b| a.2.f.total_cmp(&b.2.f))
+        else {
+            return tr.finish(
+                Status::LineSearchFailed,
+                "no trial step was acceptable",
+                k + 1,
+            );
+        };
+        if !targeting && viol <= 1.0 && v_corr > viol.max(1.0) && alpha == 0.0 && e.f <= et.f {
+            small_changes += 1;
+        }
+        let change = e.f - et.f;
+        if change.abs() < 1e-9 {
+            small_changes += 1;
+        } else {
+            small_changes = 0;
+        }
+        if !targeting {
+            desired = if change > 0.0 {
+                (1.5 * change).min(10.0 * desired)
+            } else {
+                0.25 * desired
+            }
+            .max(1e-12);
+        }
+        if targeting && viol > 1.0 && tr.sc.violation(&et.c) >= viol {
+            return tr.finish(
+                Status::Infeasible,
+                "the correction step no longer reduces the violation",
+                k + 1,
+            );
+        }
+        last_step = norm_inf(&xt.iter().zip(&xh).map(|(a, b)| a - b).collect::<Vec<_>>());
+        xh = xt;
+        e = et;
+    }
+    let k = settings.max_iterations;
+    tr.finish(Status::MaxIterations, "iteration limit reached", k)
+}
+
+/// Active rows P and multipliers λ = (PPᵀ)⁻¹P g.
+fn project(jac: &[Vec<f64>], active: &[usize], g: &[f64]) -> (Vec<Vec<f64>>, Vec<f64>) {
+    let p: Vec<Vec<f64>> = active.iter().map(|&i| jac[i].clone()).collect();
+    let pg: Vec<f64> = p.iter().map(|r| dot(r, g)).collect();
+    let lam = solve_ppt(&p, &pg);
+    (p, lam)
+}
+
+/// Δu_c = −Pᵀ(PPᵀ)⁻¹c.
+fn min_norm_correction(p: &[Vec<f64>], c: &[f64]) -> Vec<f64> {
+    let n = p.first().map_or(0, |r| r.len());
+    let y = solve_ppt(p, c);
+    let mut d = vec![0.0; n];
+    for (r, yi) in p.iter().zip(&y) {
+        for (dj, v) in d.iter_mut().zip(r) {
+            *dj -= yi * v;
+        }
+    }
+    d
+}
+
+/// Solves (PPᵀ + εI) y = r with faer (ε guards dependent constraints).
+fn solve_ppt(p: &[Vec<f64>], r: &[f64]) -> Vec<f64> {
+    let m = p.len();
+    if m == 0 {
+        return Vec::new();
+    }
+    let mut a = Mat::<f64>::from_fn(m, m, |i, j| dot(&p[i], &p[j]));
+    let trace: f64 = (0..m).map(|i| a[(i, i)]).sum();
+    for i in 0..m {
+        a[(i, i)] += 1e-14 * trace.max(1e-300);
+    }
+    let rhs = Mat::<f64>::from_fn(m, 1, |i, _| r[i]);
+    let y = a.full_piv_lu().solve(&rhs);
+    (0..m).map(|i| y[(i, 0)]).collect()
+}

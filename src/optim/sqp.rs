@@ -1,0 +1,473 @@
+//! SQP: at each iterate a QP with the damped-BFGS Hessian of the Lagrangian
+//! and the linearized constraints, solved by Clarabel. The QP is always posed
+//! in elastic (ℓ1-penalty) form, so inconsistent linearizations give the step
+//! that reduces the violation most instead of failing. Steps are limited by a
+//! trust radius and the bounds, and accepted by a backtracking line search on
+//! the ℓ1 merit f̂ + μ‖ĉ violation‖₁; a trial point whose simulation fails is
+//! a rejected step. Convergence is tested on the scaled KKT conditions.
+//! Without an objective (targeting) the QP minimizes ½‖d‖²: the minimum-norm
+//! change of the scaled variables that meets the linearized targets.
+
+use super::fd::sensitivities;
+use super::qp::{self, Qp};
+use super::{Iteration, Nlp, Settings, Solution, Status, Tracker, dot, norm_inf};
+
+/// Elastic penalty relative to the merit penalty.
+const ELASTIC_FACTOR: f64 = 100.0;
+
+/// Runs SQP.
+pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Iteration)) -> Solution {
+    let (mut tr, mut xh, mut e) = match Tracker::start(nlp) {
+        Ok(s) => s,
+        Err(sol) => return sol,
+    };
+    let n = xh.len();
+    let targeting = nlp.objective().is_none();
+    let mut b = identity(n);
+    let mut mu = 1.0f64;
+    // Trust region: accept at ratio ≥ 0.1, grow ×2 above 0.5 at the boundary,
+    // shrink to half the step below 0.25.
+    let (acc, grow_at, shrink_at) = (0.1, 0.5, 0.25);
+    let mut radius = settings.max_step;
+    let mut prev: Option<(Vec<f64>, Vec<f64>)> = None; // (x, ∇L at x with the new λ computed later)
+    let mut prev_grad: Option<(Vec<f64>, Vec<Vec<f64>>)> = None;
+    let mut last_step = 0.0;
+    let fd_hessian = !targeting && n <= settings.fd_hessian_max_variables;
+    let mut restarted = false;
+    for k in 0..settings.max_iterations {
+        // At the start of a small problem one batch gives the Hessian and the
+        // derivatives together; otherwise plain finite differences.
+        let start_batch = if k == 0 && fd_hessian && !targeting {
+            super::fd::hessians(&tr.sc, &xh, &e, 1e-3).ok()
+        } else {
+            None
+        };
+        let sens = match start_batch
+            .as_ref()
+            .map(|(s, _, _)| Ok(s.clone()))
+            .unwrap_or_else(|| sensitivities(&tr.sc, &xh, &e, settings.fd, settings.step()))
+        {
+            Ok(s) => s,
+            Err(err) => {
+                tr.log(observer, k, &e, f64::NAN, last_step);
+                return tr.finish(
+                    Status::SimulationFailed,
+                    format!("finite differences failed: {err}"),
+                    k,
+                );
+            }
+        };
+        tr.evaluations += sens.evaluations;
+        let g: Vec<f64> = if targeting {
+            vec![0.0; n]
+        } else {
+            sens.grad.clone()
+        };
+        // Damped BFGS update of the Lagrangian Hessian (identity when targeting).
+        if let (Some((_, hf, hc)), false) = (&start_batch, targeting) {
+            b = initial_hessian(&g, &sens.jac, hf, hc, settings);
+        } else if k == 0 && !targeting {
+            let scale = (norm_inf(&g) / settings.max_step).max(1e-8);
+            b.iter_mut().enumerate().for_each(|(i, r)| r[i] = scale);
+        }
+        if let (Some((xp, _)), Some((gp, jp)), false) = (&prev, &prev_grad, targeting) {
+            let s: Vec<f64> = xh.iter().zip(xp).map(|(a, b)| a - b).collect();
+            // Multipliers for the update: least squares at the new point (the QP's
+            // are distorted whenever the trust region binds).
+            let lam_ls = least_squares_multipliers(&g, &sens.jac);
+            let gl_new = grad_lagrangian(&g, &sens.jac, &lam_ls);
+            let gl_old = grad_lagrangian(gp, jp, &lam_ls);
+            let y: Vec<f64> = gl_new.iter().zip(&gl_old).map(|(a, b)| a - b).collect();
+            if k == 1 && !fd_hessian {
+                // Shanno–Phua: rescale the initial matrix to the observed curvature.
+                let (sy, yy) = (dot(&s, &y), dot(&y, &y));
+                if sy > 0.0 {
+                    b = identity(n);
+                    b.iter_mut().enumerate().for_each(|(i, r)| r[i] = yy / sy);
+                }
+            }
+            bfgs_update(&mut b, &s, &y);
+        }
+        let opt = optimality(&tr, &xh, &g, &sens.jac, &e.c);
+        let viol = tr.sc.violation(&e.c);
+        tr.log(observer, k, &e, opt, last_step);
+        if k > 0 && viol <= 1.0 && opt <= settings.optimality_tolerance {
+            return tr.finish(Status::Converged, "KKT conditions met", k);
+        }
+        // Trust-region loop: QP step, accepted on the ratio of actual to
+        // predicted merit reduction; a rejected step gets one second-order
+        // correction (the QP again with the constraint values at the trial
+        // point), then the radius shrinks.
+        let mut accepted = None;
+        let l1 = tr.sc.violation_l1(&e.c);
+        for _ in 0..12 {
+            let (d, lam_qp, lin_resid) = match qp_step(
+                &tr,
+                &xh,
+                &e.c,
+                &g,
+                &sens.jac,
+                &b,
+                radius,
+                ELASTIC_FACTOR * mu.max(1.0),
+            ) {
+                Ok(r) => r,
+                Err(msg) => {
+                    radius *= 0.25;
+                    if radius < 1e-12 {
+                        return tr.finish(Status::LineSearchFailed, msg, k + 1);
+                    }
+                    continue;
+                }
+            };
+            let dn = norm_inf(&d);
+            mu = mu.max(1.2 * norm_inf(&lam_qp) + 1e-8);
+            let phi0 = e.f + mu * l1;
+            let model = if targeting {
+                0.0
+            } else {
+                dot(&g, &d) + 0.5 * dot(&d, &mat_vec(&b, &d))
+            };
+            let pred = -model + mu * (l1 - lin_resid);
+            if dn < 1e-12 || pred <= 1e-10 * phi0.abs().max(1.0) {
+                let (status, msg) = if viol > 1.0 {
+                    (
+                        Status::Infeasible,
+                        "the linearized constraints cannot be reduced further",
+                    )
+                } else if opt <= settings.optimality_tolerance {
+                    (Status::Converged, "KKT conditions met")
+                } else {
+                    (
+                        Status::LineSearchFailed,
+                        "stalled: no improvement predicted, optimality above tolerance",
+                    )
+                };
+                return tr.finish(status, msg, k + 1);
+            }
+            let try_point = |tr: &mut Tracker, d: &[f64]| -> Option<(Vec<f64>, super::Eval, f64)> {
+                let xt: Vec<f64> = xh
+                    .iter()
+                    .zip(d)
+                    .enumerate()
+                    .map(|(j, (x, di))| (x + di).clamp(tr.sc.lower[j], tr.sc.upper[j]))
+                    .collect();
+                tr.evaluations += 1;
+                let et = tr.sc.eval(&xt).ok()?;
+                tr.offer(&xt, &et);
+                let phi = et.f + mu * tr.sc.violation_l1(&et.c);
+                Some((xt, et, (phi0 - phi) / pred))
+            };
+            let first = try_point(&mut tr, &d);
+            let mut chosen = match &first {
+                Some((xt, et, ratio)) if *ratio >= acc => Some((xt.clone(), et.clone(), *ratio)),
+                _ => None,
+            };
+            if chosen.is_none()
+                && let Some((_, et, _)) = &first
+            {
+                // Second-order correction: linearize about the trial constraint values.
+                let c_soc: Vec<f64> =
+                    et.c.iter()
+                        .zip(&sens.jac)
+                        .map(|(ct, row)| ct - dot(row, &d))
+                        .collect();
+                if let Ok((d2, _, _)) = qp_step(
+                    &tr,
+                    &xh,
+                    &c_soc,
+                    &g,
+                    &sens.jac,
+                    &b,
+                    radius,
+                    ELASTIC_FACTOR * mu.max(1.0),
+                ) && let Some((xt, et2, ratio)) = try_point(&mut tr, &d2)
+                    && ratio >= acc
+                {
+                    chosen = Some((xt, et2, ratio));
+                }
+            }
+            match chosen {
+                Some((xt, et, ratio)) => {
+                    if ratio > grow_at && dn >= 0.9 * radius {
+                        radius = (2.0 * radius).min(10.0 * settings.max_step);
+                    } else if ratio < shrink_at {
+                        radius = 0.5 * dn;
+                    }
+                    accepted = Some((xt, et, lam_qp, 1.0, dn));
+                    break;
+                }
+                None => {
+                    radius = 0.5 * dn.min(radius);
+                    if radius < 1e-12 {
+                        break;
+                    }
+                }
+            }
+        }
+        let Some((xt, et, _, alpha, dn)) = accepted else {
+            // The quasi-Newton model has gone bad: rebuild it once from finite
+            // differences at the current point and start the radius over.
+            if !restarted
+                && !targeting
+                && n <= settings.fd_hessian_max_variables
+                && let Ok((_, hf, hc)) = super::fd::hessians(&tr.sc, &xh, &e, 1e-3)
+            {
+                tr.evaluations += n + n * (n + 1) / 2;
+                b = initial_hessian(&g, &sens.jac, &hf, &hc, settings);
+                radius = settings.max_step;
+                restarted = true;
+                prev = None;
+                prev_grad = None;
+                continue;
+            }
+            return tr.finish(
+                Status::LineSearchFailed,
+                "no step reduced the merit function (trust region collapsed)",
+                k + 1,
+            );
+        };
+        last_step = alpha * dn;
+        prev = Some((xh.clone(), vec![]));
+        prev_grad = Some((g, sens.jac));
+        xh = xt;
+        e = et;
+    }
+    let k = settings.max_iterations;
+    tr.finish(Status::MaxIterations, "iteration limit reached", k)
+}
+
+/// Starting Hessian of the Lagrangian: by finite differences when the problem
+/// is small (one batch of n(n+1)/2 + n parallel simulations), with λ from
+/// least squares on ∇f + Jᵀλ = 0 and eigenvalues made positive (|μ_i|, floored);
+/// otherwise a multiple of the identity for the gradient's size.
+fn initial_hessian(
+    g: &[f64],
+    jac: &[Vec<f64>],
+    hf: &[Vec<f64>],
+    hc: &[Vec<Vec<f64>>],
+    settings: &Settings,
+) -> Vec<Vec<f64>> {
+    let n = g.len();
+    let scaled_identity = || {
+        let scale = (norm_inf(g) / settings.max_step).max(1e-8);
+        let mut b = identity(n);
+        b.iter_mut().enumerate().for_each(|(i, r)| r[i] = scale);
+        b
+    };
+    let lam = least_squares_multipliers(g, jac);
+    let mut h = hf.to_vec();
+    for (l, hci) in lam.iter().zip(hc) {
+        for i in 0..n {
+            for j in 0..n {
+                h[i][j] += l * hci[i][j];
+            }
+        }
+    }
+    let mat = faer::Mat::<f64>::from_fn(n, n, |i, j| 0.5 * (h[i][j] + h[j][i]));
+    let Ok(eig) = mat.self_adjoint_eigen(faer::Side::Lower) else {
+        return scaled_identity();
+    };
+    let u = eig.U();
+    let vals: Vec<f64> = (0..n).map(|i| eig.S()[i]).collect();
+    let top = vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if !(top > 0.0) || !top.is_finite() {
+        return scaled_identity();
+    }
+    let fixed: Vec<f64> = vals.iter().map(|v| v.abs().max(1e-6 * top)).collect();
+    (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| (0..n).map(|k| u[(i, k)] * fixed[k] * u[(j, k)]).sum())
+                .collect()
+        })
+        .collect()
+}
+
+/// λ minimizing ‖g + Jᵀλ‖₂ (faer least squares via the normal equations).
+fn least_squares_multipliers(g: &[f64], jac: &[Vec<f64>]) -> Vec<f64> {
+    use faer::linalg::solvers::Solve;
+    let m = jac.len();
+    if m == 0 {
+        return Vec::new();
+    }
+    let a = faer::Mat::<f64>::from_fn(m, m, |i, j| dot(&jac[i], &jac[j]));
+    let rhs = faer::Mat::<f64>::from_fn(m, 1, |i, _| -dot(&jac[i], g));
+    let y = a.full_piv_lu().solve(&rhs);
+    (0..m).map(|i| y[(i, 0)]).collect()
+}
+
+fn identity(n: usize) -> Vec<Vec<f64>> {
+    (0..n)
+        .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
+        .collect()
+}
+
+fn mat_vec(a: &[Vec<f64>], x: &[f64]) -> Vec<f64> {
+    a.iter().map(|r| dot(r, x)).collect()
+}
+
+fn grad_lagrangian(g: &[f64], jac: &[Vec<f64>], lam: &[f64]) -> Vec<f64> {
+    let mut out = g.to_vec();
+    for (row, l) in jac.iter().zip(lam) {
+        for (o, r) in out.iter_mut().zip(row) {
+            *o += l * r;
+        }
+    }
+    out
+}
+
+/// Powell-damped BFGS update of `b` with step `s` and gradient change `y`.
+fn bfgs_update(b: &mut [Vec<f64>], s: &[f64], y: &[f64]) {
+    let bs = mat_vec(b, s);
+    let sbs = dot(s, &bs);
+    if sbs <= 1e-300 {
+        return;
+    }
+    let sy = dot(s, y);
+    let theta = if sy >= 0.2 * sbs {
+        1.0
+    } else {
+        0.8 * sbs / (sbs - sy)
+    };
+    let r: Vec<f64> = y
+        .iter()
+        .zip(&bs)
+        .map(|(yi, bi)| theta * yi + (1.0 - theta) * bi)
+        .collect();
+    let sr = dot(s, &r);
+    if sr <= 1e-300 {
+        return;
+    }
+    for i in 0..s.len() {
+        for j in 0..s.len() {
+            b[i][j] += r[i] * r[j] / sr - bs[i] * bs[j] / sbs;
+        }
+    }
+}
+
+/// Scaled first-order optimality: ‖∇f̂ + Ĵ_Aᵀλ‖∞ with least-squares multipliers
+/// of the equalities and of the inequalities within tolerance of their bound
+/// (an inequality whose multiplier comes out negative is dropped and λ
+/// recomputed), components at an active variable bound pointing outward ignored.
+fn optimality(tr: &Tracker, xh: &[f64], g: &[f64], jac: &[Vec<f64>], c: &[f64]) -> f64 {
+    let mut active: Vec<usize> = (0..c.len())
+        .filter(|&i| tr.sc.eq[i] || c[i] >= -1.0)
+        .collect();
+    let lam = loop {
+        let rows: Vec<Vec<f64>> = active.iter().map(|&i| jac[i].clone()).collect();
+        let lam = least_squares_multipliers(g, &rows);
+        match active
+            .iter()
+            .zip(&lam)
+            .position(|(&i, l)| !tr.sc.eq[i] && *l < 0.0)
+        {
+            Some(k) => {
+                active.remove(k);
+            }
+            None => break lam,
+        }
+    };
+    let mut gl = g.to_vec();
+    for (&i, l) in active.iter().zip(&lam) {
+        for (o, r) in gl.iter_mut().zip(&jac[i]) {
+            *o += l * r;
+        }
+    }
+    let mut worst = 0.0f64;
+    for (j, v) in gl.iter().enumerate() {
+        let at_lower = xh[j] <= tr.sc.lower[j] + 1e-12 && *v > 0.0;
+        let at_upper = xh[j] >= tr.sc.upper[j] - 1e-12 && *v < 0.0;
+        if !(at_lower || at_upper) {
+            worst = worst.max(v.abs());
+        }
+    }
+    worst
+}
+
+/// Elastic QP: variables [d, s⁺ (eq), s⁻ (eq), t (ineq)], all slacks ≥ 0.
+/// Returns the step, the multipliers and the ℓ1 norm of the linearized residual.
+#[allow(clippy::too_many_arguments)]
+fn qp_step(
+    tr: &Tracker,
+    xh: &[f64],
+    c: &[f64],
+    g: &[f64],
+    jac: &[Vec<f64>],
+    b: &[Vec<f64>],
+    radius: f64,
+    rho: f64,
+) -> Result<(Vec<f64>, Vec<f64>, f64), String> {
+    let n = xh.len();
+    let eq_idx: Vec<usize> = (0..c.len()).filter(|&i| tr.sc.eq[i]).collect();
+    let in_idx: Vec<usize> = (0..c.len()).filter(|&i| !tr.sc.eq[i]).collect();
+    let (ne, ni) = (eq_idx.len(), in_idx.len());
+    let nz = n + 2 * ne + ni;
+    let mut p = vec![vec![0.0; nz]; nz];
+    for i in 0..n {
+        p[i][..n].copy_from_slice(&b[i]);
+    }
+    let mut q = vec![0.0; nz];
+    q[..n].copy_from_slice(g);
+    for v in q.iter_mut().skip(n) {
+        *v = rho;
+    }
+    let mut a_eq = Vec::with_capacity(ne);
+    let mut b_eq = Vec::with_capacity(ne);
+    for (k, &i) in eq_idx.iter().enumerate() {
+        let mut row = vec![0.0; nz];
+        row[..n].copy_from_slice(&jac[i]);
+        row[n + k] = -1.0;
+        row[n + ne + k] = 1.0;
+        a_eq.push(row);
+        b_eq.push(-c[i]);
+    }
+    let mut a_in = Vec::new();
+    let mut b_in = Vec::new();
+    for (k, &i) in in_idx.iter().enumerate() {
+        let mut row = vec![0.0; nz];
+        row[..n].copy_from_slice(&jac[i]);
+        row[n + 2 * ne + k] = -1.0;
+        a_in.push(row);
+        b_in.push(-c[i]);
+    }
+    for j in 0..n {
+        let mut up = vec![0.0; nz];
+        up[j] = 1.0;
+        a_in.push(up);
+        b_in.push((tr.sc.upper[j] - xh[j]).min(radius).max(0.0));
+        let mut lo = vec![0.0; nz];
+        lo[j] = -1.0;
+        a_in.push(lo);
+        b_in.push((xh[j] - tr.sc.lower[j]).min(radius).max(0.0));
+    }
+    for k in n..nz {
+        let mut row = vec![0.0; nz];
+        row[k] = -1.0;
+        a_in.push(row);
+        b_in.push(0.0);
+    }
+    let sol = qp::solve(&Qp {
+        p,
+        q,
+        a_eq,
+        b_eq,
+        a_in,
+        b_in,
+    })
+    .map_err(|e| e.to_string())?;
+    let d = sol.z[..n].to_vec();
+    let mut lam = vec![0.0; c.len()];
+    for (k, &i) in eq_idx.iter().enumerate() {
+        lam[i] = sol.y_eq[k];
+    }
+    for (k, &i) in in_idx.iter().enumerate() {
+        lam[i] = sol.w_in[k].max(0.0);
+    }
+    let mut resid = 0.0;
+    for i in 0..c.len() {
+        let lin = c[i] + dot(&jac[i], &d);
+        resid += if tr.sc.eq[i] { lin.abs() } else { lin.max(0.0) };
+    }
+    Ok((d, lam, resid))
+}

@@ -1,0 +1,756 @@
+//! The `[optimize]` section and the simulator as an [`Nlp`]: independent
+//! variables are numeric fields of the problem file addressed by paths
+//! (`phase.pitch_over_1.steering.pitch.c1`, `vehicle.orbiter.propellant_mass_kg`,
+//! `launch.azimuth_deg`, `phase.coast.end.value`); the objective and the
+//! constraints are state variables at phase ends, or their extremes over a
+//! phase or the flight. Each evaluation edits a copy of the file struct,
+//! rebuilds the problem (inheritance applies) and flies it.
+
+use serde::{Deserialize, Serialize};
+
+use super::error::{InputError, KeyPath, Location, locate_toml};
+use super::file::{EndsFile, PolyFile, ProblemFile};
+use super::{Problem, build};
+use crate::optim::{
+    ConInfo, ConKind, Eval, EvalError, FdKind, Method, Nlp, ObjInfo, Settings, VarInfo,
+};
+use crate::sim::vars::Var;
+use crate::sim::{Run, RunOptions, RunStatus, Simulator};
+
+/// `[optimize]`.
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptimizeFile {
+    pub method: Option<Method>,
+    pub max_iterations: Option<usize>,
+    pub optimality_tolerance: Option<f64>,
+    pub fd: Option<FdKind>,
+    pub fd_step: Option<f64>,
+    pub max_step: Option<f64>,
+    #[serde(default, rename = "variable")]
+    pub variables: Vec<VariableFile>,
+    pub objective: Option<ObjectiveFile>,
+    #[serde(default, rename = "constraint")]
+    pub constraints: Vec<ConstraintFile>,
+}
+
+/// `[[optimize.variable]]`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct VariableFile {
+    pub path: String,
+    pub lower: Option<f64>,
+    pub upper: Option<f64>,
+    /// Typical size (scaling and finite-difference steps); default |initial| or 1.
+    pub typical: Option<f64>,
+}
+
+/// Minimize or maximize.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Sense {
+    #[default]
+    Minimize,
+    Maximize,
+}
+
+/// `[optimize.objective]`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectiveFile {
+    pub variable: String,
+    /// Phase at whose end it is taken (default: the final state).
+    pub phase: Option<String>,
+    #[serde(default)]
+    pub sense: Sense,
+    /// Typical size of its changes (default: its initial value).
+    pub scale: Option<f64>,
+}
+
+/// `[[optimize.constraint]]`: `target` (equality) or `min`/`max`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstraintFile {
+    pub variable: String,
+    /// Phase at whose end it is taken (default: the final state).
+    pub phase: Option<String>,
+    /// Path constraint: the extreme over this phase, or `"flight"` for all phases.
+    pub over: Option<String>,
+    pub target: Option<f64>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    /// Met when within this of the target/bound (default 1e-6·max(1, |value|)).
+    pub tolerance: Option<f64>,
+}
+
+/// Where an output is read.
+#[derive(Clone, Debug, PartialEq)]
+enum At {
+    Final,
+    PhaseEnd(String),
+    /// Extreme over a phase (None = whole flight); true = maximum.
+    Path(Option<String>, bool),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+struct Output {
+    var: Var,
+    at: At,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum ConForm {
+    /// value − target
+    Eq(f64),
+    /// bound − value ≤ 0
+    Min(f64),
+    /// value − bound ≤ 0
+    Max(f64),
+}
+
+/// Numeric fields of the problem file an independent variable can address.
+#[derive(Clone, Debug, PartialEq)]
+enum Slot {
+    Launch(&'static str),
+    Planet(&'static str),
+    Vehicle(usize, &'static str),
+    Engine(usize, usize, &'static str),
+    Phase(usize, &'static str),
+    Steering(usize, &'static str, usize),
+    EndValue(usize, usize),
+}
+
+const LAUNCH_FIELDS: [&str; 7] = [
+    "latitude_deg",
+    "longitude_deg",
+    "altitude_m",
+    "azimuth_deg",
+    "speed_inertial_mps",
+    "flight_path_angle_deg",
+    "heading_deg",
+];
+const PLANET_FIELDS: [&str; 9] = [
+    "radius_m",
+    "equatorial_radius_m",
+    "polar_radius_m",
+    "mu_m3ps2",
+    "j2",
+    "j3",
+    "j4",
+    "rotation_rate_radps",
+    "uniform_gravity_mps2",
+];
+const VEHICLE_FIELDS: [&str; 3] = [
+    "structure_mass_kg",
+    "propellant_mass_kg",
+    "reference_area_m2",
+];
+const ENGINE_FIELDS: [&str; 5] = [
+    "thrust_vac_n",
+    "isp_vac_s",
+    "exit_area_m2",
+    "incidence_pitch_deg",
+    "incidence_yaw_deg",
+];
+const PHASE_FIELDS: [&str; 6] = [
+    "step_s",
+    "throttle",
+    "max_sensed_acceleration_mps2",
+    "max_duration_s",
+    "tolerance",
+    "max_step_s",
+];
+const ANGLES: [&str; 6] = ["roll", "yaw", "pitch", "alpha", "sideslip", "bank"];
+
+fn field(list: &[&'static str], name: &str) -> Option<&'static str> {
+    list.iter().find(|f| **f == name).copied()
+}
+
+/// Splits `engine[2]` into ("engine", Some(2)).
+fn indexed(seg: &str) -> (&str, Option<usize>) {
+    match seg.split_once('[') {
+        Some((name, rest)) => (name, rest.strip_suffix(']').and_then(|i| i.parse().ok())),
+        None => (seg, None),
+    }
+}
+
+impl Slot {
+    fn resolve(file: &ProblemFile, path: &str) -> Result<Slot, String> {
+        let segs: Vec<&str> = path.split('.').collect();
+        let phase_idx = |name: &str| {
+            file.phases
+                .iter()
+                .enumerate()
+                .position(|(i, p)| {
+                    p.name.clone().unwrap_or_else(|| format!("phase_{}", i + 1)) == name
+                })
+                .ok_or_else(|| format!("no phase is named '{name}'"))
+        };
+        let vehicle_idx = |name: &str| {
+            file.vehicles
+                .iter()
+                .position(|v| v.name == name)
+                .ok_or_else(|| format!("no vehicle is named '{name}'"))
+        };
+        let slot = match segs.as_slice() {
+            ["launch", f] => Slot::Launch(
+                field(&LAUNCH_FIELDS, f)
+                    .ok_or_else(|| format!("launch has no numeric field '{f}'"))?,
+            ),
+            ["planet", f] => Slot::Planet(
+                field(&PLANET_FIELDS, f)
+                    .ok_or_else(|| format!("planet has no numeric field '{f}'"))?,
+            ),
+            ["vehicle", v, f] => Slot::Vehicle(
+                vehicle_idx(v)?,
+                field(&VEHICLE_FIELDS, f)
+                    .ok_or_else(|| format!("vehicle has no numeric field '{f}'"))?,
+            ),
+            ["vehicle", v, e, f] => {
+                let vi = vehicle_idx(v)?;
+                let (name, idx) = indexed(e);
+                if name != "engine" {
+                    return Err(format!("vehicle has no part '{e}' (engine[i])"));
+                }
+                let n = file.vehicles[vi].engines.len();
+                let ei = match idx {
+                    Some(i) => i,
+                    None if n == 1 => 0,
+                    None => return Err(format!("vehicle '{v}' has {n} engines: say engine[i]")),
+                };
+                if ei >= n {
+                    return Err(format!("vehicle '{v}' has no engine[{ei}]"));
+                }
+                Slot::Engine(
+                    vi,
+                    ei,
+                    field(&ENGINE_FIELDS, f)
+                        .ok_or_else(|| format!("engine has no numeric field '{f}'"))?,
+                )
+            }
+            ["phase", p, "steering", a, c] => {
+                let pi = phase_idx(p)?;
+                let angle =
+                    field(&ANGLES, a).ok_or_else(|| format!("steering has no angle '{a}'"))?;
+                let k = match *c {
+                    "c0" => 0,
+                    "c1" => 1,
+                    "c2" => 2,
+                    "c3" => 3,
+                    _ => return Err(format!("steering coefficients are c0..c3, not '{c}'")),
+                };
+                if poly(file, pi, angle).is_none() {
+                    return Err(format!(
+                        "phase '{p}' does not set steering.{angle} (it inherits it); set it in that phase first"
+                    ));
+                }
+                if k == 0 && poly(file, pi, angle).is_some_and(|pf| pf.c0.is_none()) {
+                    return Err(format!(
+                        "phase '{p}' continues steering.{angle} from the previous phase (no c0); give c0 to optimize it"
+                    ));
+                }
+                Slot::Steering(pi, angle, k)
+            }
+            ["phase", p, e, "value"] => {
+                let pi = phase_idx(p)?;
+                let (name, idx) = indexed(e);
+                if name != "end" {
+                    return Err(format!("phase has no part '{e}'"));
+                }
+                let n = match &file.phases[pi].end {
+                    Some(EndsFile::One(_)) => 1,
+                    Some(EndsFile::Many(v)) => v.len(),
+                    None => 0,
+                };
+                let i = idx.unwrap_or(0);
+                if i >= n {
+                    return Err(format!("phase '{p}' has no end[{i}]"));
+                }
+                Slot::EndValue(pi, i)
+            }
+            ["phase", p, f] => Slot::Phase(
+                phase_idx(p)?,
+                field(&PHASE_FIELDS, f)
+                    .ok_or_else(|| format!("phase has no numeric field '{f}'"))?,
+            ),
+            _ => {
+                return Err("expected launch.FIELD, planet.FIELD, vehicle.NAME.FIELD, vehicle.NAME.engine[i].FIELD, \
+                            phase.NAME.FIELD, phase.NAME.steering.ANGLE.cK or phase.NAME.end[i].value"
+                    .into());
+            }
+        };
+        slot.get(file)
+            .ok_or_else(|| format!("'{path}' has no value in the file to start from"))?;
+        Ok(slot)
+    }
+
+    fn get(&self, f: &ProblemFile) -> Option<f64> {
+        let mut copy = f.clone();
+        self.access(&mut copy, None)
+    }
+
+    fn set(&self, f: &mut ProblemFile, v: f64) {
+        self.access(f, Some(v));
+    }
+
+    /// Reads the slot and, with `value`, writes it.
+    fn access(&self, f: &mut ProblemFile, value: Option<f64>) -> Option<f64> {
+        fn rw(x: &mut f64, v: Option<f64>) -> Option<f64> {
+            if let Some(v) = v {
+                *x = v;
+            }
+            Some(*x)
+        }
+        fn rwo(x: &mut Option<f64>, v: Option<f64>) -> Option<f64> {
+            if let Some(v) = v {
+                *x = Some(v);
+            }
+            *x
+        }
+        match *self {
+            Slot::Launch(n) => {
+                let l = &mut f.launch;
+                match n {
+                    "latitude_deg" => rw(&mut l.latitude_deg, value),
+                    "longitude_deg" => rw(&mut l.longitude_deg, value),
+                    "altitude_m" => rw(&mut l.altitude_m, value),
+                    "azimuth_deg" => rw(&mut l.azimuth_deg, value),
+                    "speed_inertial_mps" => rwo(&mut l.speed_inertial_mps, value),
+                    "flight_path_angle_deg" => rw(&mut l.flight_path_angle_deg, value),
+                    _ => rwo(&mut l.heading_deg, value),
+                }
+            }
+            Slot::Planet(n) => {
+                let p = &mut f.planet;
+                let slot = match n {
+                    "radius_m" => &mut p.radius_m,
+                    "equatorial_radius_m" => &mut p.equatorial_radius_m,
+                    "polar_radius_m" => &mut p.polar_radius_m,
+                    "mu_m3ps2" => &mut p.mu_m3ps2,
+                    "j2" => &mut p.j2,
+                    "j3" => &mut p.j3,
+                    "j4" => &mut p.j4,
+                    "rotation_rate_radps" => &mut p.rotation_rate_radps,
+                    _ => &mut p.uniform_gravity_mps2,
+                };
+                rwo(slot, value)
+            }
+            Slot::Vehicle(i, n) => {
+                let v = &mut f.vehicles[i];
+                match n {
+                    "structure_mass_kg" => rw(&mut v.structure_mass_kg, value),
+                    "propellant_mass_kg" => rw(&mut v.propellant_mass_kg, value),
+                    _ => rw(&mut v.reference_area_m2, value),
+                }
+            }
+            Slot::Engine(i, j, n) => {
+                let e = &mut f.vehicles[i].engines[j];
+                match n {
+                    "thrust_vac_n" => rw(&mut e.thrust_vac_n, value),
+                    "isp_vac_s" => rw(&mut e.isp_vac_s, value),
+                    "exit_area_m2" => rw(&mut e.exit_area_m2, value),
+                    "incidence_pitch_deg" => rw(&mut e.incidence_pitch_deg, value),
+                    _ => rw(&mut e.incidence_yaw_deg, value),
+                }
+            }
+            Slot::Phase(i, n) => {
+                let p = &mut f.phases[i];
+                let slot = match n {
+                    "step_s" => &mut p.step_s,
+                    "throttle" => &mut p.throttle,
+                    "max_sensed_acceleration_mps2" => &mut p.max_sensed_acceleration_mps2,
+                    "max_duration_s" => &mut p.max_duration_s,
+                    "tolerance" => &mut p.tolerance,
+                    _ => &mut p.max_step_s,
+                };
+                rwo(slot, value)
+            }
+            Slot::Steering(i, angle, k) => {
+                let pf = poly_mut(f, i, angle)?;
+                match k {
+                    0 => rwo(&mut pf.c0, value),
+                    1 => rw(&mut pf.c1, value),
+                    2 => rw(&mut pf.c2, value),
+                    _ => rw(&mut pf.c3, value),
+                }
+            }
+            Slot::EndValue(i, j) => match f.phases[i].end.as_mut()? {
+                EndsFile::One(e) => rw(&mut e.value, value),
+                EndsFile::Many(v) => rw(&mut v.get_mut(j)?.value, value),
+            },
+        }
+    }
+}
+
+fn poly<'a>(f: &'a ProblemFile, i: usize, angle: &str) -> Option<&'a PolyFile> {
+    let s = f.phases[i].steering.as_ref()?;
+    match angle {
+        "roll" => s.roll.as_ref(),
+        "yaw" => s.yaw.as_ref(),
+        "pitch" => s.pitch.as_ref(),
+        "alpha" => s.alpha.as_ref(),
+        "sideslip" => s.sideslip.as_ref(),
+        _ => s.bank.as_ref(),
+    }
+}
+
+fn poly_mut<'a>(f: &'a mut ProblemFile, i: usize, angle: &str) -> Option<&'a mut PolyFile> {
+    let s = f.phases[i].steering.as_mut()?;
+    match angle {
+        "roll" => s.roll.as_mut(),
+        "yaw" => s.yaw.as_mut(),
+        "pitch" => s.pitch.as_mut(),
+        "alpha" => s.alpha.as_mut(),
+        "sideslip" => s.sideslip.as_mut(),
+        _ => s.bank.as_mut(),
+    }
+}
+
+/// The simulator as a nonlinear program.
+#[derive(Clone, Debug)]
+pub struct SimNlp {
+    name: String,
+    base: ProblemFile,
+    slots: Vec<Slot>,
+    vars: Vec<VarInfo>,
+    objective: Option<(Output, ObjInfo)>,
+    cons: Vec<(Output, ConForm)>,
+    con_info: Vec<ConInfo>,
+    record: bool,
+    /// Solver settings from the file.
+    pub settings: Settings,
+}
+
+impl SimNlp {
+    /// Reads `[optimize]` of a parsed problem file; `text` locates errors.
+    pub fn new(name: &str, text: &str, file: &ProblemFile) -> Result<SimNlp, InputError> {
+        let err = |path: KeyPath, message: String| InputError::Invalid {
+            path: name.to_string(),
+            at: if text.is_empty() {
+                Location::default()
+            } else {
+                locate_toml(text, &path)
+            },
+            key: path.to_string(),
+            message,
+        };
+        let root = KeyPath::default().key("optimize");
+        let Some(value) = &file.optimize else {
+            return Err(err(
+                KeyPath::default(),
+                "the problem has no [optimize] section".into(),
+            ));
+        };
+        let opt: OptimizeFile = value
+            .clone()
+            .try_into()
+            .map_err(|e: toml::de::Error| err(root.clone(), e.message().to_string()))?;
+        let mut settings = Settings::default();
+        settings.method = opt.method.unwrap_or(settings.method);
+        settings.max_iterations = opt.max_iterations.unwrap_or(settings.max_iterations);
+        settings.optimality_tolerance = opt
+            .optimality_tolerance
+            .unwrap_or(settings.optimality_tolerance);
+        settings.fd = opt.fd.unwrap_or(settings.fd);
+        settings.fd_step = opt.fd_step.or(settings.fd_step);
+        settings.max_step = opt.max_step.unwrap_or(settings.max_step);
+        settings.validate().map_err(|m| err(root.clone(), m))?;
+        if opt.variables.is_empty() {
+            return Err(err(
+                root.clone(),
+                "needs at least one [[optimize.variable]]".into(),
+            ));
+        }
+        let mut slots = Vec::new();
+        let mut vars = Vec::new();
+        for (i, v) in opt.variables.iter().enumerate() {
+            let p = root.key("variable").index(i);
+            let slot = Slot::resolve(file, &v.path)
+                .map_err(|m| err(p.key("path"), format!("'{}': {m}", v.path)))?;
+            let initial = slot.get(file).unwrap_or(0.0);
+            let lower = v.lower.unwrap_or(f64::NEG_INFINITY);
+            let upper = v.upper.unwrap_or(f64::INFINITY);
+            if !(lower <= upper) {
+                return Err(err(p.key("lower"), "lower exceeds upper".into()));
+            }
+            let typical = v
+                .typical
+                .unwrap_or(if initial != 0.0 { initial.abs() } else { 1.0 });
+            if !(typical > 0.0 && typical.is_finite()) {
+                return Err(err(p.key("typical"), "must be positive".into()));
+            }
+            if slots.contains(&slot) {
+                return Err(err(
+                    p.key("path"),
+                    format!("'{}' is already a variable", v.path),
+                ));
+            }
+            slots.push(slot);
+            vars.push(VarInfo {
+                name: v.path.clone(),
+                initial,
+                lower,
+                upper,
+                typical,
+            });
+        }
+        let phase_ok = |ph: &Option<String>, p: &KeyPath| -> Result<(), InputError> {
+            if let Some(ph) = ph {
+                let known = file.phases.iter().enumerate().any(|(i, f)| {
+                    f.name.clone().unwrap_or_else(|| format!("phase_{}", i + 1)) == *ph
+                });
+                if !known && ph != "flight" {
+                    return Err(err(p.clone(), format!("no phase is named '{ph}'")));
+                }
+            }
+            Ok(())
+        };
+        let var_of = |key: &str, p: KeyPath| {
+            Var::from_key(key).ok_or_else(|| {
+                let hint = super::error::suggest(key, Var::ALL.iter().map(|v| v.key()))
+                    .map(|s| format!(" (did you mean '{s}'?)"))
+                    .unwrap_or_default();
+                err(p, format!("unknown state variable '{key}'{hint}"))
+            })
+        };
+        let mut record = false;
+        let objective = match &opt.objective {
+            None => None,
+            Some(o) => {
+                let p = root.key("objective");
+                let var = var_of(&o.variable, p.key("variable"))?;
+                phase_ok(&o.phase, &p.key("phase"))?;
+                let at = o.phase.clone().map_or(At::Final, At::PhaseEnd);
+                let name = match &o.phase {
+                    Some(ph) => format!("{} at {ph}", var.key()),
+                    None => format!("{} (final)", var.key()),
+                };
+                if o.scale.is_some_and(|s| !(s > 0.0)) {
+                    return Err(err(p.key("scale"), "must be positive".into()));
+                }
+                Some((
+                    Output { var, at },
+                    ObjInfo {
+                        name,
+                        maximize: o.sense == Sense::Maximize,
+                        scale: o.scale,
+                    },
+                ))
+            }
+        };
+        let mut cons = Vec::new();
+        let mut con_info = Vec::new();
+        for (i, c) in opt.constraints.iter().enumerate() {
+            let p = root.key("constraint").index(i);
+            let var = var_of(&c.variable, p.key("variable"))?;
+            phase_ok(&c.phase, &p.key("phase"))?;
+            phase_ok(&c.over, &p.key("over"))?;
+            if c.phase.is_some() && c.over.is_some() {
+                return Err(err(
+                    p.key("over"),
+                    "give phase (a value at its end) or over (an extreme along it), not both"
+                        .into(),
+                ));
+            }
+            let forms: Vec<(ConForm, &str, f64)> = match (c.target, c.min, c.max) {
+                (Some(t), None, None) => vec![(ConForm::Eq(t), "=", t)],
+                (None, lo, hi) if lo.is_some() || hi.is_some() => {
+                    let mut v = Vec::new();
+                    if let Some(lo) = lo {
+                        v.push((ConForm::Min(lo), ">=", lo));
+                    }
+                    if let Some(hi) = hi {
+                        v.push((ConForm::Max(hi), "<=", hi));
+                    }
+                    v
+                }
+                _ => return Err(err(p.clone(), "give target, or min and/or max".into())),
+            };
+            let where_ = match (&c.phase, &c.over) {
+                (Some(ph), None) => format!(" at {ph}"),
+                (None, Some(o)) => format!(" over {o}"),
+                _ => String::new(),
+            };
+            for (form, op, bound) in forms {
+                let at = match (&c.over, &c.phase, &form) {
+                    (Some(o), _, f) => {
+                        record = true;
+                        let phase = if o == "flight" { None } else { Some(o.clone()) };
+                        At::Path(phase, !matches!(f, ConForm::Min(_)))
+                    }
+                    (None, Some(ph), _) => At::PhaseEnd(ph.clone()),
+                    (None, None, _) => At::Final,
+                };
+                let tol = c.tolerance.unwrap_or(1e-6 * bound.abs().max(1.0));
+                if !(tol > 0.0) {
+                    return Err(err(p.key("tolerance"), "must be positive".into()));
+                }
+                let kind = if matches!(form, ConForm::Eq(_)) {
+                    ConKind::Eq
+                } else {
+                    ConKind::Ineq
+                };
+                con_info.push(ConInfo {
+                    name: format!("{}{where_} {op} {bound}", var.key()),
+                    kind,
+                    scale: tol,
+                });
+                cons.push((
+                    Output {
+                        var,
+                        at: at.clone(),
+                    },
+                    form,
+                ));
+            }
+        }
+        if objective.is_none() && cons.is_empty() {
+            return Err(err(
+                root,
+                "needs an objective or at least one constraint".into(),
+            ));
+        }
+        Ok(SimNlp {
+            name: name.to_string(),
+            base: file.clone(),
+            slots,
+            vars,
+            objective,
+            cons,
+            con_info,
+            record,
+            settings,
+        })
+    }
+
+    /// The problem file with `x` put in.
+    pub fn file_at(&self, x: &[f64]) -> ProblemFile {
+        let mut f = self.base.clone();
+        for (s, v) in self.slots.iter().zip(x) {
+            s.set(&mut f, *v);
+        }
+        f
+    }
+
+    /// The problem with `x` put in.
+    pub fn problem_at(&self, x: &[f64]) -> Result<Problem, InputError> {
+        build::build(&self.name, "", &self.file_at(x))
+    }
+
+    /// Flies the problem at `x`.
+    pub fn run_at(&self, x: &[f64], record: bool) -> Result<Run, EvalError> {
+        let problem = self.problem_at(x).map_err(|e| EvalError(e.to_string()))?;
+        Simulator::new(problem)
+            .run(RunOptions { record })
+            .map_err(|e| EvalError(e.to_string()))
+    }
+
+    /// Display value of an output in a run.
+    fn output(&self, run: &Run, o: &Output) -> Result<f64, EvalError> {
+        let idx = o.var.index();
+        let scale = o.var.display_scale();
+        match &o.at {
+            At::Final => {
+                if run.status != RunStatus::Completed {
+                    return Err(EvalError(format!(
+                        "the flight ended early ({})",
+                        run.status.name()
+                    )));
+                }
+                Ok(run.final_state().map_or(f64::NAN, |s| s.values[idx]) * scale)
+            }
+            At::PhaseEnd(ph) => {
+                let s = run.phase_end(ph).ok_or_else(|| {
+                    EvalError(format!(
+                        "phase '{ph}' was not reached ({})",
+                        run.status.name()
+                    ))
+                })?;
+                Ok(s.values[idx] * scale)
+            }
+            At::Path(ph, max) => {
+                let phase_index = match ph {
+                    None => None,
+                    Some(name) => Some(
+                        run.phases
+                            .iter()
+                            .position(|p| &p.name == name)
+                            .ok_or_else(|| EvalError(format!("phase '{name}' was not reached")))?,
+                    ),
+                };
+                let vals = run
+                    .trajectory
+                    .iter()
+                    .filter(|p| phase_index.is_none_or(|i| p.phase == i))
+                    .map(|p| p.values[idx] * scale);
+                let v = if *max {
+                    vals.fold(f64::NEG_INFINITY, f64::max)
+                } else {
+                    vals.fold(f64::INFINITY, f64::min)
+                };
+                Ok(v)
+            }
+        }
+    }
+
+    /// Named output values at `x`: the objective (user sense) and each constraint's value.
+    pub fn outputs(&self, run: &Run) -> Result<(Option<f64>, Vec<f64>), EvalError> {
+        let obj = match &self.objective {
+            None => None,
+            Some((o, _)) => Some(self.output(run, o)?),
+        };
+        let cons = self
+            .cons
+            .iter()
+            .map(|(o, _)| self.output(run, o))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok((obj, cons))
+    }
+
+    /// Target or bound of each constraint.
+    pub fn constraint_targets(&self) -> Vec<f64> {
+        self.cons
+            .iter()
+            .map(|(_, f)| match f {
+                ConForm::Eq(t) | ConForm::Min(t) | ConForm::Max(t) => *t,
+            })
+            .collect()
+    }
+}
+
+impl Nlp for SimNlp {
+    fn variables(&self) -> &[VarInfo] {
+        &self.vars
+    }
+    fn constraints(&self) -> &[ConInfo] {
+        &self.con_info
+    }
+    fn objective(&self) -> Option<&ObjInfo> {
+        self.objective.as_ref().map(|(_, i)| i)
+    }
+    fn eval(&self, x: &[f64]) -> Result<Eval, EvalError> {
+        let run = self.run_at(x, self.record)?;
+        let (obj, vals) = self.outputs(&run)?;
+        let f = match (&self.objective, obj) {
+            (Some((_, info)), Some(v)) => {
+                if info.maximize {
+                    -v
+                } else {
+                    v
+                }
+            }
+            _ => 0.0,
+        };
+        let c = self
+            .cons
+            .iter()
+            .zip(vals)
+            .map(|((_, form), v)| match form {
+                ConForm::Eq(t) => v - t,
+                ConForm::Min(lo) => lo - v,
+                ConForm::Max(hi) => v - hi,
+            })
+            .collect();
+        Ok(Eval { f, c })
+    }
+}
