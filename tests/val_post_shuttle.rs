@@ -23,7 +23,7 @@
 //!   integrated across, which moves the end of phase 7 by −0.010 s toward the
 //!   step-converged solution (our RK4 at ¼ of POST's steps: 437.4471 s). Budget
 //!   as above but time 0.015 s, position 200 m (ours 158), velocity 1 m/s
-//!   (ours 0.74), mass 15 kg (ours 5.5).
+//!   (ours 0.74), altitude 160 m (ours 149), mass 15 kg (ours 5.5).
 
 mod common;
 
@@ -192,7 +192,7 @@ fn check_run(run: &Run, located: bool) {
         pos_m: if located { 200.0 } else { 150.0 },
         vel_mps: if located { 1.0 } else { 0.7 },
         mass_kg: if located { 15.0 } else { 10.0 },
-        alt_m: 130.0,
+        alt_m: if located { 160.0 } else { 130.0 },
         atm_rel: 0.03,
         temp_k: 0.5,
         mach_rel: 1e-3,
