@@ -23,7 +23,8 @@
 //!   integrated across, which moves the end of phase 7 by −0.010 s toward the
 //!   step-converged solution (our RK4 at ¼ of POST's steps: 437.4471 s). Budget
 //!   as above but time 0.015 s, position 200 m (ours 158), velocity 1 m/s
-//!   (ours 0.74), altitude 160 m (ours 149), mass 15 kg (ours 5.5).
+//!   (ours 0.74), altitude 160 m (ours 149), Mach 2e-3 (ours 1.1e-3: 0.4 K
+//!   warmer 149 m higher), mass 15 kg (ours 5.5).
 
 mod common;
 
@@ -195,7 +196,7 @@ fn check_run(run: &Run, located: bool) {
         alt_m: if located { 160.0 } else { 130.0 },
         atm_rel: 0.03,
         temp_k: 0.5,
-        mach_rel: 1e-3,
+        mach_rel: if located { 2e-3 } else { 1e-3 },
         alpha_deg: 0.01,
         throttle: 1e-4,
         thrust_n: 300.0,
