@@ -34,6 +34,7 @@ use post_opt::sim::vars::Var;
 
 struct Budget {
     time_s: f64,
+    pitch_deg: f64,
     pos_m: f64,
     vel_mps: f64,
     mass_kg: f64,
@@ -157,7 +158,12 @@ fn check_point(label: &str, s: &Snapshot, r: &toml::Value, b: &Budget) {
         f(r, "alpha_deg"),
         b.alpha_deg,
     );
-    close("pitch", s.display(Var::Pitch), f(r, "pitch_deg"), 1e-6);
+    close(
+        "pitch",
+        s.display(Var::Pitch),
+        f(r, "pitch_deg"),
+        b.pitch_deg,
+    );
     close(
         "throttle",
         s.get(Var::Throttle),
@@ -176,6 +182,7 @@ fn check_run(run: &Run, located: bool) {
     let pts = reference();
     let early = Budget {
         time_s: 1e-9,
+        pitch_deg: 1e-9,
         pos_m: 1.0,
         vel_mps: 1e-3,
         mass_kg: 0.2,
@@ -190,6 +197,8 @@ fn check_run(run: &Run, located: bool) {
     };
     let late = Budget {
         time_s: if located { 0.015 } else { 1e-5 },
+        // The pitch program integrates the phase durations.
+        pitch_deg: if located { 1e-3 } else { 1e-6 },
         pos_m: if located { 200.0 } else { 150.0 },
         vel_mps: if located { 1.0 } else { 0.7 },
         mass_kg: if located { 15.0 } else { 10.0 },
