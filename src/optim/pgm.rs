@@ -3,6 +3,7 @@
 //! 1. active set P: all equalities, and inequalities violated or within
 //!    their tolerance of the bound; an inequality whose multiplier says the
 //!    cost improves by moving into the feasible side leaves it (Rosen);
+//!    variables on a bound the descent direction pushes against are held;
 //! 2. correction Δu_c = −Pᵀ(PPᵀ)⁻¹ĉ (minimum-norm Newton step);
 //! 3. optimization Δu_o = −K (I − Pᵀ(PPᵀ)⁻¹P) g, K from the desired cost
 //!    change Δφ_d = K‖g_p‖² (POST's "desired change in cost");
@@ -18,8 +19,8 @@
 //! fixed-weight penalty, which needs no weights and keeps POST's intent that
 //! the optimization step not disturb the constraints. Converged when all
 //! constraints are within tolerance and the scaled projected gradient
-//! ‖g_p‖∞ ≤ tolerance (the same measure as SQP's), or the cost changed by
-//! less than 1e-9 (scaled) for three iterations.
+//! ‖g_p‖∞ ≤ tolerance (the same measure as SQP's); a cost that changes by
+//! less than 1e-9 (scaled) for three iterations is a stall, not convergence.
 
 use faer::Mat;
 use faer::linalg::solvers::Solve;
@@ -65,7 +66,9 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             let drop = active
                 .iter()
                 .enumerate()
-                .find(|(k, i)| !tr.sc.eq[**i] && e.c[**i] < 0.0 && lam[*k] < 0.0)
+                // λ is the projection coefficient (−1 × the KKT multiplier):
+                // λ > 0 means the cost improves by moving into the feasible side.
+                .find(|(k, i)| !tr.sc.eq[**i] && e.c[**i] <= 0.0 && lam[*k] > 0.0)
                 .map(|(k, _)| k);
             match drop {
                 Some(k) => {
@@ -83,16 +86,30 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                 *x -= l * v;
             }
         }
-        let du_c = min_norm_correction(&p, &c_act);
+        // Variables on a bound that the descent direction pushes against are held.
+        for (j, v) in gp.iter_mut().enumerate() {
+            let at_lower = xh[j] <= tr.sc.lower[j] + 1e-12 && *v > 0.0;
+            let at_upper = xh[j] >= tr.sc.upper[j] - 1e-12 && *v < 0.0;
+            if at_lower || at_upper {
+                *v = 0.0;
+            }
+        }
+        let du_c = min_norm_correction(n, &p, &c_act);
         let viol = tr.sc.violation(&e.c);
         let gpn = norm_inf(&gp);
         let opt = if targeting { 0.0 } else { gpn };
         tr.log(observer, k, &e, opt, last_step);
-        if viol <= 1.0 && (targeting || opt <= settings.optimality_tolerance || small_changes >= 3)
-        {
+        if viol <= 1.0 && (targeting || opt <= settings.optimality_tolerance) {
             return tr.finish(
                 Status::Converged,
                 "constraints met and projected gradient small",
+                k,
+            );
+        }
+        if small_changes >= 3 {
+            return tr.finish(
+                Status::LineSearchFailed,
+                "stalled: the cost no longer changes, projected gradient above tolerance",
                 k,
             );
         }
@@ -177,7 +194,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             small_changes += 1;
         }
         let change = e.f - et.f;
-        if change.abs() < 1e-9 {
+        if !targeting && change.abs() < 1e-9 {
             small_changes += 1;
         } else {
             small_changes = 0;
@@ -214,8 +231,7 @@ fn project(jac: &[Vec<f64>], active: &[usize], g: &[f64]) -> (Vec<Vec<f64>>, Vec
 }
 
 /// Δu_c = −Pᵀ(PPᵀ)⁻¹c.
-fn min_norm_correction(p: &[Vec<f64>], c: &[f64]) -> Vec<f64> {
-    let n = p.first().map_or(0, |r| r.len());
+fn min_norm_correction(n: usize, p: &[Vec<f64>], c: &[f64]) -> Vec<f64> {
     let y = solve_ppt(p, c);
     let mut d = vec![0.0; n];
     for (r, yi) in p.iter().zip(&y) {

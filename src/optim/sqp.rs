@@ -121,7 +121,14 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                 }
             };
             let dn = norm_inf(&d);
-            mu = mu.max(1.2 * norm_inf(&lam_qp) + 1e-8);
+            // Multipliers at the elastic weight belong to constraints the QP
+            // could not meet; they must not drive the merit penalty.
+            let rho = ELASTIC_FACTOR * mu.max(1.0);
+            let lam_met = lam_qp
+                .iter()
+                .filter(|l| l.abs() < 0.5 * rho)
+                .fold(0.0f64, |a, l| a.max(l.abs()));
+            mu = mu.max(1.2 * lam_met + 1e-8);
             let phi0 = e.f + mu * l1;
             let model = if targeting {
                 0.0
@@ -399,6 +406,17 @@ fn qp_step(
     rho: f64,
 ) -> Result<(Vec<f64>, Vec<f64>, f64), String> {
     let n = xh.len();
+    // Inside the trust region a linearized constraint changes by at most
+    // radius·‖J_i‖₁: clamping c_i beyond twice that leaves the step unchanged
+    // (the slack takes the rest) and keeps the QP's numbers bounded.
+    let c_qp: Vec<f64> = c
+        .iter()
+        .zip(jac)
+        .map(|(ci, row)| {
+            let reach = 2.0 * radius * row.iter().map(|v| v.abs()).sum::<f64>() + 1.0;
+            ci.clamp(-reach, reach)
+        })
+        .collect();
     let eq_idx: Vec<usize> = (0..c.len()).filter(|&i| tr.sc.eq[i]).collect();
     let in_idx: Vec<usize> = (0..c.len()).filter(|&i| !tr.sc.eq[i]).collect();
     let (ne, ni) = (eq_idx.len(), in_idx.len());
@@ -420,7 +438,7 @@ fn qp_step(
         row[n + k] = -1.0;
         row[n + ne + k] = 1.0;
         a_eq.push(row);
-        b_eq.push(-c[i]);
+        b_eq.push(-c_qp[i]);
     }
     let mut a_in = Vec::new();
     let mut b_in = Vec::new();
@@ -429,7 +447,7 @@ fn qp_step(
         row[..n].copy_from_slice(&jac[i]);
         row[n + 2 * ne + k] = -1.0;
         a_in.push(row);
-        b_in.push(-c[i]);
+        b_in.push(-c_qp[i]);
     }
     for j in 0..n {
         let mut up = vec![0.0; nz];
