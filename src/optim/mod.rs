@@ -75,10 +75,10 @@ impl Settings {
         if self.max_iterations == 0 {
             return Err("max_iterations must be at least 1".into());
         }
-        if !(self.optimality_tolerance > 0.0) {
+        if self.optimality_tolerance.is_nan() || self.optimality_tolerance <= 0.0 {
             return Err("optimality_tolerance must be positive".into());
         }
-        if !(self.max_step > 0.0) {
+        if self.max_step.is_nan() || self.max_step <= 0.0 {
             return Err("max_step must be positive".into());
         }
         if self.fd_step.is_some_and(|h| !(h > 0.0 && h < 0.1)) {
@@ -163,6 +163,7 @@ pub(crate) struct Tracker<'a> {
 
 impl<'a> Tracker<'a> {
     /// Evaluates the start; `Err` is the failed solution.
+    #[allow(clippy::result_large_err)] // the failed solution is the result
     pub fn start(nlp: &'a dyn Nlp) -> Result<(Self, Vec<f64>, Eval), Solution> {
         let x0: Vec<f64> = nlp
             .variables()

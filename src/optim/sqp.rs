@@ -278,7 +278,7 @@ fn initial_hessian(
     let u = eig.U();
     let vals: Vec<f64> = (0..n).map(|i| eig.S()[i]).collect();
     let top = vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    if !(top > 0.0) || !top.is_finite() {
+    if top <= 0.0 || !top.is_finite() {
         return scaled_identity();
     }
     let fixed: Vec<f64> = vals.iter().map(|v| v.abs().max(1e-6 * top)).collect();

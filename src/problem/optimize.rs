@@ -470,7 +470,7 @@ impl SimNlp {
             let initial = slot.get(file).unwrap_or(0.0);
             let lower = v.lower.unwrap_or(f64::NEG_INFINITY);
             let upper = v.upper.unwrap_or(f64::INFINITY);
-            if !(lower <= upper) {
+            if lower.is_nan() || upper.is_nan() || lower > upper {
                 return Err(err(p.key("lower"), "lower exceeds upper".into()));
             }
             let typical = v
@@ -525,7 +525,7 @@ impl SimNlp {
                     Some(ph) => format!("{} at {ph}", var.key()),
                     None => format!("{} (final)", var.key()),
                 };
-                if o.scale.is_some_and(|s| !(s > 0.0)) {
+                if o.scale.is_some_and(|s| s.is_nan() || s <= 0.0) {
                     return Err(err(p.key("scale"), "must be positive".into()));
                 }
                 Some((
@@ -582,7 +582,7 @@ impl SimNlp {
                     (None, None, _) => At::Final,
                 };
                 let tol = c.tolerance.unwrap_or(1e-6 * bound.abs().max(1.0));
-                if !(tol > 0.0) {
+                if tol.is_nan() || tol <= 0.0 {
                     return Err(err(p.key("tolerance"), "must be positive".into()));
                 }
                 let kind = if matches!(form, ConForm::Eq(_)) {

@@ -1,0 +1,89 @@
+//! The `solve`, `compare` and `eval` commands.
+
+mod common;
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+fn post_opt() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_post-opt"))
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("post-opt-cli-opt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn solve_json_and_write_solved_round_trip() {
+    let solved = tmp("solved.toml");
+    let out = post_opt()
+        .args(["solve", "--json", "--write-solved"])
+        .arg(&solved)
+        .arg(common::repo("problems/shuttle_ascent.toml"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["status"], "converged");
+    for key in ["objective", "iterations", "simulations", "max_constraint_violation"] {
+        assert!(doc[key].is_number(), "{key}");
+    }
+    assert_eq!(doc["variables"].as_array().unwrap().len(), 8);
+    assert_eq!(doc["constraints"][0]["name"], "altitude_m = 92599.764");
+    let v = doc["final"]["velocity_inertial_norm_mps"].as_f64().unwrap();
+    assert!((v - doc["objective"].as_f64().unwrap()).abs() < 1e-9);
+    // simulate reproduces the optimum from the written file
+    let sim = post_opt().arg("simulate").arg("--json").arg(&solved).output().unwrap();
+    assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&sim.stdout).unwrap();
+    let v2 = s["final"]["velocity_inertial_norm_mps"].as_f64().unwrap();
+    assert!((v - v2).abs() < 1e-6, "{v} vs {v2}");
+    let alt = s["final"]["altitude_m"].as_f64().unwrap();
+    assert!((alt - 92_599.764).abs() < 1.0);
+}
+
+#[test]
+fn compare_prints_both_methods() {
+    let out = post_opt().args(["compare"]).arg(common::repo("problems/shuttle_ascent.toml")).output().unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[0].contains("method") && lines[0].contains("sims"), "{text}");
+    assert!(lines[1].starts_with("sqp") && lines[1].contains("converged"), "{text}");
+    assert!(lines[2].starts_with("pgm"), "{text}");
+}
+
+#[test]
+fn eval_serves_an_outside_optimizer() {
+    let problem = common::repo("problems/shuttle_ascent.toml");
+    let d = post_opt().args(["eval", "--describe"]).arg(&problem).output().unwrap();
+    let desc: serde_json::Value = serde_json::from_slice(&d.stdout).unwrap();
+    let vars = desc["variables"].as_array().unwrap();
+    assert_eq!(vars.len(), 8);
+    assert_eq!(desc["objective"]["sense"], "maximize");
+    assert_eq!(desc["constraints"][1]["kind"], "eq");
+    let x: Vec<f64> = vars.iter().map(|v| v["initial"].as_f64().unwrap()).collect();
+    let mut child = post_opt().arg("eval").arg(&problem).stdin(Stdio::piped()).stdout(Stdio::piped()).spawn().unwrap();
+    {
+        let stdin = child.stdin.as_mut().unwrap();
+        writeln!(stdin, "{}", serde_json::json!({ "x": x })).unwrap();
+        writeln!(stdin, "{{\"x\": [1.0]}}").unwrap();
+        writeln!(stdin, "not json").unwrap();
+        let mut far = x.clone();
+        far[3] = 50.0; // pitch 3,000 deg in 60 s: the vehicle crashes
+        writeln!(stdin, "{}", serde_json::json!({ "x": far })).unwrap();
+    }
+    let out = child.wait_with_output().unwrap();
+    let answers: Vec<serde_json::Value> = String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(answers.len(), 4);
+    assert_eq!(answers[0]["ok"], true);
+    let f = answers[0]["f"].as_f64().unwrap();
+    assert!((f - 7_879.8).abs() < 0.5, "{f}");
+    // altitude − target, in metres
+    let c0 = answers[0]["c"][0].as_f64().unwrap();
+    assert!(c0.abs() > 10.0 && c0.abs() < 1000.0, "{c0}");
+    assert_eq!(answers[1]["ok"], false);
+    assert_eq!(answers[2]["ok"], false);
+    assert_eq!(answers[3]["ok"], false, "{}", answers[3]);
+}

@@ -1,0 +1,39 @@
+//! Errors in [optimize] name the path or key that is wrong.
+
+mod common;
+
+use post_opt::problem::build::parse_toml;
+use post_opt::problem::optimize::SimNlp;
+
+fn error_of(edit: impl Fn(&str) -> String) -> String {
+    let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
+    let bad = edit(&text);
+    assert_ne!(bad, text);
+    let (_, file) = parse_toml("s.toml", &bad).unwrap();
+    SimNlp::new("s.toml", &bad, &file).unwrap_err().to_string()
+}
+
+#[test]
+fn unknown_phase_in_a_path() {
+    let e = error_of(|t| t.replacen("phase.pitch_over_1.steering", "phase.pitch_over_9.steering", 1));
+    assert!(e.contains("optimize.variable[0].path") && e.contains("no phase is named 'pitch_over_9'"), "{e}");
+    assert!(e.starts_with("s.toml:"), "{e}");
+}
+
+#[test]
+fn non_numeric_or_missing_field() {
+    let e = error_of(|t| t.replacen("steering.pitch.c1\"\n", "steering.pitch.variable\"\n", 1));
+    assert!(e.contains("steering coefficients are c0..c3"), "{e}");
+    let e = error_of(|t| t.replacen("path = \"phase.max_q.steering.pitch.c1\"", "path = \"phase.max_q.steering.pitch.c0\"", 1));
+    assert!(e.contains("continues steering.pitch from the previous phase"), "{e}");
+    let e = error_of(|t| t.replacen("path = \"phase.max_q.steering.pitch.c1\"", "path = \"phase.staging_coast.steering.pitch.c1\"", 1));
+    assert!(e.contains("does not set steering.pitch"), "{e}");
+}
+
+#[test]
+fn unknown_output_variable_and_bad_constraint() {
+    let e = error_of(|t| t.replacen("variable = \"altitude_m\"\ntarget", "variable = \"altitud_m\"\ntarget", 1));
+    assert!(e.contains("unknown state variable 'altitud_m' (did you mean 'altitude_m'?)"), "{e}");
+    let e = error_of(|t| t.replacen("target = 0.0\ntolerance = 5e-4", "tolerance = 5e-4", 1));
+    assert!(e.contains("give target, or min and/or max"), "{e}");
+}

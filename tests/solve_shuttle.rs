@@ -1,0 +1,67 @@
+//! SQP on the shuttle ascent from the POST pitch rates: maximize burnout
+//! speed at 50 nmi altitude and zero flight-path angle (the issue's
+//! acceptance: converged, altitude within 1 m, flight-path angle within
+//! 1e-3 deg, speed ≥ 7,882.5 m/s, ≤ 15 iterations, ≤ 200 simulations).
+//! Also: the result is bitwise identical with 1 and 2 threads.
+
+mod common;
+
+use post_opt::optim::{self, Method, Nlp, Status};
+use post_opt::problem::build::parse_toml;
+use post_opt::problem::optimize::SimNlp;
+use post_opt::sim::vars::Var;
+
+fn shuttle() -> SimNlp {
+    let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
+    let (_, file) = parse_toml("shuttle_ascent.toml", &text).unwrap();
+    SimNlp::new("shuttle_ascent.toml", &text, &file).unwrap()
+}
+
+#[test]
+fn sqp_solves_the_shuttle_ascent() {
+    let nlp = shuttle();
+    let sol = optim::solve(&nlp, &nlp.settings, &mut |_| {});
+    assert_eq!(sol.status, Status::Converged, "{}", sol.message);
+    assert!(sol.iterations <= 15, "{} iterations", sol.iterations);
+    assert!(sol.evaluations <= 200, "{} simulations", sol.evaluations);
+    let run = nlp.run_at(&sol.x, false).unwrap();
+    let end = run.final_state().unwrap();
+    assert!((end.get(Var::Altitude) - 92_599.764).abs() < 1.0, "altitude {}", end.get(Var::Altitude));
+    assert!(end.display(Var::FlightPathInertial).abs() < 1e-3);
+    let v = end.get(Var::VelocityInertialNorm);
+    assert!(v >= 7_882.5, "burnout speed {v}");
+    assert!((v - sol.objective).abs() < 1e-9);
+    // The optimum is better than POST's own pitch rates (7,879.8 m/s here).
+    let x0: Vec<f64> = nlp.variables().iter().map(|v| v.initial).collect();
+    let v0 = nlp.run_at(&x0, false).unwrap().final_state().unwrap().get(Var::VelocityInertialNorm);
+    assert!(v > v0 + 3.0, "{v} vs start {v0}");
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let nlp = shuttle();
+    let mut settings = nlp.settings.clone();
+    settings.max_iterations = 3;
+    let solve_with = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| optim::solve(&nlp, &settings, &mut |_| {}))
+    };
+    let one = solve_with(1);
+    let two = solve_with(2);
+    assert_eq!(one.evaluations, two.evaluations);
+    for (a, b) in one.x.iter().zip(&two.x) {
+        assert_eq!(a.to_bits(), b.to_bits());
+    }
+    assert_eq!(one.objective.to_bits(), two.objective.to_bits());
+}
+
+#[test]
+fn pgm_improves_on_the_post_pitch_rates_and_stays_feasible() {
+    let nlp = shuttle();
+    let mut settings = nlp.settings.clone();
+    settings.method = Method::Pgm;
+    settings.max_iterations = 30;
+    let sol = optim::solve(&nlp, &settings, &mut |_| {});
+    assert!(sol.max_violation <= 1.0, "violation {}", sol.max_violation);
+    assert!(sol.objective > 7_881.0, "{}", sol.objective);
+}
