@@ -9,7 +9,8 @@ use post_opt::problem::optimize::SimNlp;
 use rayon::prelude::*;
 
 fn bench(c: &mut Criterion) {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/shuttle_ascent.toml");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/shuttle_ascent.toml");
     let text = std::fs::read_to_string(&path).expect("problem file");
     let (_, file) = parse_toml("shuttle_ascent.toml", &text).expect("parse");
     let nlp = SimNlp::new("shuttle_ascent.toml", &text, &file).expect("optimize section");
@@ -29,7 +30,9 @@ fn bench(c: &mut Criterion) {
     });
     let mut group = c.benchmark_group("solve");
     group.sample_size(10);
-    group.bench_function("shuttle_sqp", |b| b.iter(|| optim::solve(&nlp, &nlp.settings, &mut |_| {})));
+    group.bench_function("shuttle_sqp", |b| {
+        b.iter(|| optim::solve(&nlp, &nlp.settings, &mut |_| {}))
+    });
     group.finish();
 }
 

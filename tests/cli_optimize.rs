@@ -24,10 +24,19 @@ fn solve_json_and_write_solved_round_trip() {
         .arg(common::repo("problems/shuttle_ascent.toml"))
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(doc["status"], "converged");
-    for key in ["objective", "iterations", "simulations", "max_constraint_violation"] {
+    for key in [
+        "objective",
+        "iterations",
+        "simulations",
+        "max_constraint_violation",
+    ] {
         assert!(doc[key].is_number(), "{key}");
     }
     assert_eq!(doc["variables"].as_array().unwrap().len(), 8);
@@ -35,8 +44,17 @@ fn solve_json_and_write_solved_round_trip() {
     let v = doc["final"]["velocity_inertial_norm_mps"].as_f64().unwrap();
     assert!((v - doc["objective"].as_f64().unwrap()).abs() < 1e-9);
     // simulate reproduces the optimum from the written file
-    let sim = post_opt().arg("simulate").arg("--json").arg(&solved).output().unwrap();
-    assert!(sim.status.success(), "{}", String::from_utf8_lossy(&sim.stderr));
+    let sim = post_opt()
+        .arg("simulate")
+        .arg("--json")
+        .arg(&solved)
+        .output()
+        .unwrap();
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
     let s: serde_json::Value = serde_json::from_slice(&sim.stdout).unwrap();
     let v2 = s["final"]["velocity_inertial_norm_mps"].as_f64().unwrap();
     assert!((v - v2).abs() < 1e-6, "{v} vs {v2}");
@@ -46,25 +64,48 @@ fn solve_json_and_write_solved_round_trip() {
 
 #[test]
 fn compare_prints_both_methods() {
-    let out = post_opt().args(["compare"]).arg(common::repo("problems/shuttle_ascent.toml")).output().unwrap();
+    let out = post_opt()
+        .args(["compare"])
+        .arg(common::repo("problems/shuttle_ascent.toml"))
+        .output()
+        .unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert!(lines[0].contains("method") && lines[0].contains("sims"), "{text}");
-    assert!(lines[1].starts_with("sqp") && lines[1].contains("converged"), "{text}");
+    assert!(
+        lines[0].contains("method") && lines[0].contains("sims"),
+        "{text}"
+    );
+    assert!(
+        lines[1].starts_with("sqp") && lines[1].contains("converged"),
+        "{text}"
+    );
     assert!(lines[2].starts_with("pgm"), "{text}");
 }
 
 #[test]
 fn eval_serves_an_outside_optimizer() {
     let problem = common::repo("problems/shuttle_ascent.toml");
-    let d = post_opt().args(["eval", "--describe"]).arg(&problem).output().unwrap();
+    let d = post_opt()
+        .args(["eval", "--describe"])
+        .arg(&problem)
+        .output()
+        .unwrap();
     let desc: serde_json::Value = serde_json::from_slice(&d.stdout).unwrap();
     let vars = desc["variables"].as_array().unwrap();
     assert_eq!(vars.len(), 8);
     assert_eq!(desc["objective"]["sense"], "maximize");
     assert_eq!(desc["constraints"][1]["kind"], "eq");
-    let x: Vec<f64> = vars.iter().map(|v| v["initial"].as_f64().unwrap()).collect();
-    let mut child = post_opt().arg("eval").arg(&problem).stdin(Stdio::piped()).stdout(Stdio::piped()).spawn().unwrap();
+    let x: Vec<f64> = vars
+        .iter()
+        .map(|v| v["initial"].as_f64().unwrap())
+        .collect();
+    let mut child = post_opt()
+        .arg("eval")
+        .arg(&problem)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
     {
         let stdin = child.stdin.as_mut().unwrap();
         writeln!(stdin, "{}", serde_json::json!({ "x": x })).unwrap();
@@ -75,7 +116,11 @@ fn eval_serves_an_outside_optimizer() {
         writeln!(stdin, "{}", serde_json::json!({ "x": far })).unwrap();
     }
     let out = child.wait_with_output().unwrap();
-    let answers: Vec<serde_json::Value> = String::from_utf8(out.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let answers: Vec<serde_json::Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
     assert_eq!(answers.len(), 4);
     assert_eq!(answers[0]["ok"], true);
     let f = answers[0]["f"].as_f64().unwrap();

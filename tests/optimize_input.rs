@@ -15,8 +15,17 @@ fn error_of(edit: impl Fn(&str) -> String) -> String {
 
 #[test]
 fn unknown_phase_in_a_path() {
-    let e = error_of(|t| t.replacen("phase.pitch_over_1.steering", "phase.pitch_over_9.steering", 1));
-    assert!(e.contains("optimize.variable[0].path") && e.contains("no phase is named 'pitch_over_9'"), "{e}");
+    let e = error_of(|t| {
+        t.replacen(
+            "phase.pitch_over_1.steering",
+            "phase.pitch_over_9.steering",
+            1,
+        )
+    });
+    assert!(
+        e.contains("optimize.variable[0].path") && e.contains("no phase is named 'pitch_over_9'"),
+        "{e}"
+    );
     assert!(e.starts_with("s.toml:"), "{e}");
 }
 
@@ -24,16 +33,40 @@ fn unknown_phase_in_a_path() {
 fn non_numeric_or_missing_field() {
     let e = error_of(|t| t.replacen("steering.pitch.c1\"\n", "steering.pitch.variable\"\n", 1));
     assert!(e.contains("steering coefficients are c0..c3"), "{e}");
-    let e = error_of(|t| t.replacen("path = \"phase.max_q.steering.pitch.c1\"", "path = \"phase.max_q.steering.pitch.c0\"", 1));
-    assert!(e.contains("continues steering.pitch from the previous phase"), "{e}");
-    let e = error_of(|t| t.replacen("path = \"phase.max_q.steering.pitch.c1\"", "path = \"phase.staging_coast.steering.pitch.c1\"", 1));
+    let e = error_of(|t| {
+        t.replacen(
+            "path = \"phase.max_q.steering.pitch.c1\"",
+            "path = \"phase.max_q.steering.pitch.c0\"",
+            1,
+        )
+    });
+    assert!(
+        e.contains("continues steering.pitch from the previous phase"),
+        "{e}"
+    );
+    let e = error_of(|t| {
+        t.replacen(
+            "path = \"phase.max_q.steering.pitch.c1\"",
+            "path = \"phase.staging_coast.steering.pitch.c1\"",
+            1,
+        )
+    });
     assert!(e.contains("does not set steering.pitch"), "{e}");
 }
 
 #[test]
 fn unknown_output_variable_and_bad_constraint() {
-    let e = error_of(|t| t.replacen("variable = \"altitude_m\"\ntarget", "variable = \"altitud_m\"\ntarget", 1));
-    assert!(e.contains("unknown state variable 'altitud_m' (did you mean 'altitude_m'?)"), "{e}");
+    let e = error_of(|t| {
+        t.replacen(
+            "variable = \"altitude_m\"\ntarget",
+            "variable = \"altitud_m\"\ntarget",
+            1,
+        )
+    });
+    assert!(
+        e.contains("unknown state variable 'altitud_m' (did you mean 'altitude_m'?)"),
+        "{e}"
+    );
     let e = error_of(|t| t.replacen("target = 0.0\ntolerance = 5e-4", "tolerance = 5e-4", 1));
     assert!(e.contains("give target, or min and/or max"), "{e}");
 }

@@ -26,14 +26,23 @@ fn sqp_solves_the_shuttle_ascent() {
     assert!(sol.evaluations <= 200, "{} simulations", sol.evaluations);
     let run = nlp.run_at(&sol.x, false).unwrap();
     let end = run.final_state().unwrap();
-    assert!((end.get(Var::Altitude) - 92_599.764).abs() < 1.0, "altitude {}", end.get(Var::Altitude));
+    assert!(
+        (end.get(Var::Altitude) - 92_599.764).abs() < 1.0,
+        "altitude {}",
+        end.get(Var::Altitude)
+    );
     assert!(end.display(Var::FlightPathInertial).abs() < 1e-3);
     let v = end.get(Var::VelocityInertialNorm);
     assert!(v >= 7_882.5, "burnout speed {v}");
     assert!((v - sol.objective).abs() < 1e-9);
     // The optimum is better than POST's own pitch rates (7,879.8 m/s here).
     let x0: Vec<f64> = nlp.variables().iter().map(|v| v.initial).collect();
-    let v0 = nlp.run_at(&x0, false).unwrap().final_state().unwrap().get(Var::VelocityInertialNorm);
+    let v0 = nlp
+        .run_at(&x0, false)
+        .unwrap()
+        .final_state()
+        .unwrap()
+        .get(Var::VelocityInertialNorm);
     assert!(v > v0 + 3.0, "{v} vs start {v0}");
 }
 
@@ -43,7 +52,10 @@ fn results_do_not_depend_on_the_thread_count() {
     let mut settings = nlp.settings.clone();
     settings.max_iterations = 3;
     let solve_with = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| optim::solve(&nlp, &settings, &mut |_| {}))
     };
     let one = solve_with(1);

@@ -117,6 +117,20 @@ impl PropulsionSet {
         }
     }
 
+    /// Sensed acceleration is η·a + b: a = Σ T_vac û / m, b = (F_aero − p Σ A_e û) / m.
+    #[inline]
+    fn limit_terms(
+        &self,
+        aero_body_n: &Vector3<f64>,
+        pressure_pa: f64,
+        mass_kg: f64,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        (
+            self.vac_body_n / mass_kg,
+            (aero_body_n - self.exit_body_m2 * pressure_pa) / mass_kg,
+        )
+    }
+
     /// |thrust + aero|/m − a_max at throttle `eta`: positive when the limit is exceeded.
     #[inline]
     pub fn excess(
@@ -127,8 +141,7 @@ impl PropulsionSet {
         pressure_pa: f64,
         mass_kg: f64,
     ) -> f64 {
-        let a = self.vac_body_n / mass_kg;
-        let b = (aero_body_n - self.exit_body_m2 * pressure_pa) / mass_kg;
+        let (a, b) = self.limit_terms(aero_body_n, pressure_pa, mass_kg);
         (a * eta + b).norm() - a_max_mps2
     }
 
@@ -142,8 +155,7 @@ impl PropulsionSet {
         pressure_pa: f64,
         mass_kg: f64,
     ) -> f64 {
-        let a = self.vac_body_n / mass_kg;
-        let b = (aero_body_n - self.exit_body_m2 * pressure_pa) / mass_kg;
+        let (a, b) = self.limit_terms(aero_body_n, pressure_pa, mass_kg);
         let aa = a.norm_squared();
         if aa == 0.0 {
             return 0.0;

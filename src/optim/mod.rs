@@ -216,6 +216,38 @@ impl<'a> Tracker<'a> {
         }
     }
 
+    /// Derivatives at `xh` (or the ones given), counted; the gradient is zero
+    /// when targeting. `Err` (the iteration logged) carries the reason.
+    #[allow(clippy::too_many_arguments)]
+    pub fn derivatives(
+        &mut self,
+        observer: &mut dyn FnMut(&Iteration),
+        k: usize,
+        xh: &[f64],
+        e: &Eval,
+        settings: &Settings,
+        last_step: f64,
+        given: Option<fd::Sensitivities>,
+    ) -> Result<(fd::Sensitivities, Vec<f64>), String> {
+        let sens = match given.map_or_else(
+            || fd::sensitivities(&self.sc, xh, e, settings.fd, settings.step()),
+            Ok,
+        ) {
+            Ok(s) => s,
+            Err(err) => {
+                self.log(observer, k, e, f64::NAN, last_step);
+                return Err(format!("finite differences failed: {err}"));
+            }
+        };
+        self.evaluations += sens.evaluations;
+        let g = if self.sc.nlp.objective().is_none() {
+            vec![0.0; xh.len()]
+        } else {
+            sens.grad.clone()
+        };
+        Ok((sens, g))
+    }
+
     pub fn log(
         &mut self,
         observer: &mut dyn FnMut(&Iteration),

@@ -25,7 +25,6 @@
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 
-use super::fd::sensitivities;
 use super::{Iteration, Nlp, Settings, Solution, Status, Tracker, dot, norm_inf};
 
 /// Runs the projected-gradient method.
@@ -40,22 +39,9 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
     let mut small_changes = 0;
     let mut last_step = 0.0;
     for k in 0..settings.max_iterations {
-        let sens = match sensitivities(&tr.sc, &xh, &e, settings.fd, settings.step()) {
-            Ok(s) => s,
-            Err(err) => {
-                tr.log(observer, k, &e, f64::NAN, last_step);
-                return tr.finish(
-                    Status::SimulationFailed,
-                    format!("finite differences failed: {err}"),
-                    k,
-                );
-            }
-        };
-        tr.evaluations += sens.evaluations;
-        let g: Vec<f64> = if targeting {
-            vec![0.0; n]
-        } else {
-            sens.grad.clone()
+        let (sens, g) = match tr.derivatives(observer, k, &xh, &e, settings, last_step, None) {
+            Ok(d) => d,
+            Err(msg) => return tr.finish(Status::SimulationFailed, msg, k),
         };
         // Active set with Rosen's rule.
         let mut active: Vec<usize> = (0..e.c.len())

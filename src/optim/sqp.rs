@@ -8,7 +8,6 @@
 //! Without an objective (targeting) the QP minimizes ½‖d‖²: the minimum-norm
 //! change of the scaled variables that meets the linearized targets.
 
-use super::fd::sensitivities;
 use super::qp::{self, Qp};
 use super::{Iteration, Nlp, Settings, Solution, Status, Tracker, dot, norm_inf};
 
@@ -42,26 +41,17 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         } else {
             None
         };
-        let sens = match start_batch
-            .as_ref()
-            .map(|(s, _, _)| Ok(s.clone()))
-            .unwrap_or_else(|| sensitivities(&tr.sc, &xh, &e, settings.fd, settings.step()))
-        {
-            Ok(s) => s,
-            Err(err) => {
-                tr.log(observer, k, &e, f64::NAN, last_step);
-                return tr.finish(
-                    Status::SimulationFailed,
-                    format!("finite differences failed: {err}"),
-                    k,
-                );
-            }
-        };
-        tr.evaluations += sens.evaluations;
-        let g: Vec<f64> = if targeting {
-            vec![0.0; n]
-        } else {
-            sens.grad.clone()
+        let (sens, g) = match tr.derivatives(
+            observer,
+            k,
+            &xh,
+            &e,
+            settings,
+            last_step,
+            start_batch.as_ref().map(|(s, _, _)| s.clone()),
+        ) {
+            Ok(d) => d,
+            Err(msg) => return tr.finish(Status::SimulationFailed, msg, k),
         };
         // Damped BFGS update of the Lagrangian Hessian (identity when targeting).
         if let (Some((_, hf, hc)), false) = (&start_batch, targeting) {
