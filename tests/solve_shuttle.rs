@@ -68,12 +68,13 @@ fn results_do_not_depend_on_the_thread_count() {
 }
 
 #[test]
-fn pgm_improves_on_the_post_pitch_rates_and_stays_feasible() {
+fn pgm_converges_near_the_sqp_optimum() {
     let nlp = shuttle();
+    let sqp = optim::solve(&nlp, &nlp.settings, &mut |_| {});
     let mut settings = nlp.settings.clone();
     settings.method = Method::Pgm;
-    settings.max_iterations = 30;
-    let sol = optim::solve(&nlp, &settings, &mut |_| {});
-    assert!(sol.max_violation <= 1.0, "violation {}", sol.max_violation);
-    assert!(sol.objective > 7_881.0, "{}", sol.objective);
+    let pgm = optim::solve(&nlp, &settings, &mut |_| {});
+    assert_eq!(pgm.status, Status::Converged, "{}", pgm.message);
+    assert!(pgm.max_violation <= 1.0, "violation {}", pgm.max_violation);
+    assert!((pgm.objective - sqp.objective).abs() < 0.5, "pgm {} vs sqp {}", pgm.objective, sqp.objective);
 }

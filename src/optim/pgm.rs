@@ -18,9 +18,10 @@
 //! of step 4 is a filter (cost subject to no worse violation) rather than a
 //! fixed-weight penalty, which needs no weights and keeps POST's intent that
 //! the optimization step not disturb the constraints. Converged when all
-//! constraints are within tolerance and the scaled projected gradient
-//! ‖g_p‖∞ ≤ tolerance (the same measure as SQP's); a cost that changes by
-//! less than 1e-9 (scaled) for three iterations is a stall, not convergence.
+//! constraints are within tolerance and either the first-order optimality
+//! (measured as SQP measures it) is within tolerance, or — POST's rule — the
+//! cost changed by less than 1e-9 (scaled) over three iterations; the message
+//! says which. Not feasible and not changing is a stall.
 
 use faer::Mat;
 use faer::linalg::solvers::Solve;
@@ -38,11 +39,45 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
     let mut desired = 1e-3 * e.f.abs().max(1e-6);
     let mut small_changes = 0;
     let mut last_step = 0.0;
+    let mut w_inv_sqrt = vec![1.0; n];
     for k in 0..settings.max_iterations {
-        let (sens, g) = match tr.derivatives(observer, k, &xh, &e, settings, last_step, None) {
-            Ok(d) => d,
-            Err(msg) => return tr.finish(Status::SimulationFailed, msg, k),
+        let (mut sens, mut g) =
+            match tr.derivatives(observer, k, &xh, &e, settings, last_step, None) {
+                Ok(d) => d,
+                Err(msg) => return tr.finish(Status::SimulationFailed, msg, k),
+            };
+        // The diagonal weight W (POST's variable weighting): |diag ∇²L| from one
+        // finite-difference batch at the start, normalized to a geometric mean
+        // of 1. The method then runs in ũ = W^½ û, where W = I.
+        if k == 0
+            && !targeting
+            && n <= settings.fd_hessian_max_variables
+            && let Ok((_, hf, hc)) = super::fd::hessians(&tr.sc, &xh, &e, 1e-3)
+        {
+            tr.evaluations += n + n * (n + 1) / 2;
+            let lam = super::sqp::least_squares_multipliers(&g, &sens.jac);
+            let diag: Vec<f64> = (0..n)
+                .map(|j| {
+                    (hf[j][j] + lam.iter().zip(&hc).map(|(l, h)| l * h[j][j]).sum::<f64>()).abs()
+                })
+                .collect();
+            let top = diag.iter().fold(0.0f64, |a, v| a.max(*v));
+            if top > 0.0 && top.is_finite() {
+                let floored: Vec<f64> = diag.iter().map(|v| v.max(1e-6 * top)).collect();
+                let mean = (floored.iter().map(|v| v.ln()).sum::<f64>() / n as f64).exp();
+                w_inv_sqrt = floored.iter().map(|v| (mean / v).sqrt()).collect();
+            }
+        }
+        // Convergence is measured as SQP measures it, in û.
+        let kkt = if targeting {
+            0.0
+        } else {
+            super::sqp::optimality(&tr, &xh, &g, &sens.jac, &e.c)
         };
+        for (j, w) in w_inv_sqrt.iter().enumerate() {
+            g[j] *= w;
+            sens.jac.iter_mut().for_each(|row| row[j] *= w);
+        }
         // Active set with Rosen's rule.
         let mut active: Vec<usize> = (0..e.c.len())
             .filter(|&i| tr.sc.eq[i] || e.c[i] >= -1.0)
@@ -82,8 +117,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         }
         let du_c = min_norm_correction(n, &p, &c_act);
         let viol = tr.sc.violation(&e.c);
-        let gpn = norm_inf(&gp);
-        let opt = if targeting { 0.0 } else { gpn };
+        let opt = kkt;
         tr.log(observer, k, &e, opt, last_step);
         if viol <= 1.0 && (targeting || opt <= settings.optimality_tolerance) {
             return tr.finish(
@@ -93,11 +127,19 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             );
         }
         if small_changes >= 3 {
-            return tr.finish(
-                Status::LineSearchFailed,
-                "stalled: the cost no longer changes, projected gradient above tolerance",
-                k,
-            );
+            // POST's rule: the cost no longer changes over successive iterations.
+            let (status, msg) = if viol <= 1.0 {
+                (
+                    Status::Converged,
+                    "constraints met and the cost change below tolerance for three iterations (POST's rule)",
+                )
+            } else {
+                (
+                    Status::LineSearchFailed,
+                    "stalled: the cost no longer changes, constraints not met",
+                )
+            };
+            return tr.finish(status, msg, k);
         }
         let gp2 = dot(&gp, &gp);
         let du_o: Vec<f64> = if targeting || gp2 == 0.0 {
@@ -106,6 +148,9 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             let kk = desired / gp2;
             gp.iter().map(|v| -kk * v).collect()
         };
+        // Back from ũ to û.
+        let du_c: Vec<f64> = du_c.iter().zip(&w_inv_sqrt).map(|(d, w)| d * w).collect();
+        let du_o: Vec<f64> = du_o.iter().zip(&w_inv_sqrt).map(|(d, w)| d * w).collect();
         let cap = settings.max_step;
         let (lower, upper) = (tr.sc.lower.clone(), tr.sc.upper.clone());
         let trial = |alpha: f64| -> Vec<f64> {

@@ -282,7 +282,7 @@ fn initial_hessian(
 }
 
 /// λ minimizing ‖g + Jᵀλ‖₂ (faer least squares via the normal equations).
-fn least_squares_multipliers(g: &[f64], jac: &[Vec<f64>]) -> Vec<f64> {
+pub(crate) fn least_squares_multipliers(g: &[f64], jac: &[Vec<f64>]) -> Vec<f64> {
     use faer::linalg::solvers::Solve;
     let m = jac.len();
     if m == 0 {
@@ -347,7 +347,7 @@ fn bfgs_update(b: &mut [Vec<f64>], s: &[f64], y: &[f64]) {
 /// of the equalities and of the inequalities within tolerance of their bound
 /// (an inequality whose multiplier comes out negative is dropped and λ
 /// recomputed), components at an active variable bound pointing outward ignored.
-fn optimality(tr: &Tracker, xh: &[f64], g: &[f64], jac: &[Vec<f64>], c: &[f64]) -> f64 {
+pub(crate) fn optimality(tr: &Tracker, xh: &[f64], g: &[f64], jac: &[Vec<f64>], c: &[f64]) -> f64 {
     let mut active: Vec<usize> = (0..c.len())
         .filter(|&i| tr.sc.eq[i] || c[i] >= -1.0)
         .collect();
