@@ -1,5 +1,6 @@
-//! Simulation speed: one full shuttle ascent (11 phases, RK4 as POST), with
-//! and without trajectory recording, and the one-day Dormand–Prince orbit.
+//! Simulation speed: one full shuttle ascent (11 phases, RK4), with switches
+//! located (with and without trajectory recording) and flown as POST does,
+//! and the 240-step analytic vertical ascent.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use post_opt::{Problem, RunOptions, Simulator};
@@ -17,6 +18,16 @@ fn bench(c: &mut Criterion) {
     c.bench_function("shuttle_ascent_recorded", |b| {
         b.iter(|| sim.run(RunOptions { record: true }).expect("run"))
     });
+    // Flown as the original POST does (steps straddle breakpoints and the
+    // autothrottle onset): the earlier rewrite's JSON of the same case.
+    let json = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/reference/post_shuttle_example.json");
+    if let Ok(p) = Problem::from_path(&json) {
+        let sim = Simulator::new(p);
+        c.bench_function("shuttle_ascent_as_post", |b| {
+            b.iter(|| sim.run(RunOptions { record: false }).expect("run"))
+        });
+    }
     let sim = Simulator::new(problem("problems/mitre_vertical_ascent.toml"));
     c.bench_function("vertical_ascent_240_steps", |b| {
         b.iter(|| sim.run(RunOptions { record: false }).expect("run"))

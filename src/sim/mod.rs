@@ -942,10 +942,13 @@ impl Simulator {
                 break;
             }
             let mut h = b - gb * (b - a) / (gb - ga);
-            // Bisect when the secant is unusable: outside the bracket, or one end
-            // value negligible (a crossing that starts exactly on its boundary).
-            let negligible = ga.abs() < 1e-10 * gb.abs() || gb.abs() < 1e-10 * ga.abs();
-            if !(h > a && h < b) || negligible {
+            // A negligible value at b: b is the root. Bisect when the secant is
+            // unusable: outside the bracket, or a negligible value at a (a
+            // crossing that starts exactly on its boundary).
+            if gb.abs() < 1e-10 * ga.abs() {
+                break;
+            }
+            if !(h > a && h < b) || ga.abs() < 1e-10 * gb.abs() {
                 h = 0.5 * (a + b);
             }
             let (p, _, _) = self.fixed_step(ph, cur, h, None, run);
