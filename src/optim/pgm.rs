@@ -20,8 +20,9 @@
 //! the optimization step not disturb the constraints. Converged when all
 //! constraints are within tolerance and either the first-order optimality
 //! (measured as SQP measures it) is within tolerance, or — POST's rule — the
-//! cost changed by less than 1e-9 (scaled) over three iterations; the message
-//! says which. Not feasible and not changing is a stall.
+//! cost changed by less than 1e-9 (scaled) over three iterations with the
+//! optimality within ten tolerances; the message says which. A cost that no
+//! longer changes otherwise is a stall.
 
 use faer::Mat;
 use faer::linalg::solvers::Solve;
@@ -128,7 +129,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         }
         if small_changes >= 3 {
             // POST's rule: the cost no longer changes over successive iterations.
-            let (status, msg) = if viol <= 1.0 {
+            let (status, msg) = if viol <= 1.0 && opt <= 10.0 * settings.optimality_tolerance {
                 (
                     Status::Converged,
                     "constraints met and the cost change below tolerance for three iterations (POST's rule)",
