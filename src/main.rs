@@ -162,6 +162,15 @@ fn simulate(file: &Path, csv: Option<&Path>, json: bool) -> Result<ExitCode, Inp
 /// Reads a TOML problem with an [optimize] section.
 fn load_nlp(file: &Path) -> Result<SimNlp, InputError> {
     let name = file.display().to_string();
+    if file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+    {
+        return Err(InputError::Missing {
+            path: name,
+            message: "optimization needs a TOML problem file with an [optimize] section (the JSON format has none)".into(),
+        });
+    }
     let text = std::fs::read_to_string(file).map_err(|e| InputError::Io {
         path: name.clone(),
         message: e.to_string(),

@@ -9,6 +9,9 @@ pub enum InputError {
     /// The file could not be read.
     #[error("{path}: {message}")]
     Io { path: String, message: String },
+    /// A section the command needs is absent.
+    #[error("{path}: {message}")]
+    Missing { path: String, message: String },
     /// The file is not valid TOML/JSON or does not match the schema.
     #[error("{path}:{at}: {message}")]
     Syntax {

@@ -436,10 +436,10 @@ impl SimNlp {
         };
         let root = KeyPath::default().key("optimize");
         let Some(value) = &file.optimize else {
-            return Err(err(
-                KeyPath::default(),
-                "the problem has no [optimize] section".into(),
-            ));
+            return Err(InputError::Missing {
+                path: name.to_string(),
+                message: "no [optimize] section: add variables and an objective or constraints to solve this problem".into(),
+            });
         };
         let opt: OptimizeFile = value
             .clone()
