@@ -1,0 +1,57 @@
+#!/usr/bin/env python3
+"""How the shuttle ascent's state at the end of phase 10 (t = 437.457 s)
+compares with the original POST printout, and how much single model inputs
+move it. Needs `cargo build --release` first; reads ../shared/reference.
+
+    python3 tools/shuttle_sensitivity.py
+
+Prints, per variant: altitude (|r| − R), speed and flight-path-angle
+differences from POST, the position error, and the end time."""
+import json, math, pathlib, re, subprocess, tempfile
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+BIN = ROOT / "target" / "release" / "post-opt"
+REF_R = [2141588.09, -5301775.26, 3029888.71]
+REF_V = [6798.52553, 2393.87351, -679.429375]
+R = 20925741 * 0.3048
+
+
+def stats(r, v):
+    rn = math.sqrt(sum(x * x for x in r))
+    vn = math.sqrt(sum(x * x for x in v))
+    fpa = math.degrees(math.asin(sum(a * b for a, b in zip(r, v)) / (rn * vn)))
+    return rn - R, vn, fpa
+
+
+REF = stats(REF_R, REF_V)
+
+
+def run(text, label):
+    with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as f:
+        f.write(text)
+    out = subprocess.run([str(BIN), "simulate", f.name, "--json"], capture_output=True, text=True).stdout
+    s = json.loads(out)["phases"][9]["end"]
+    alt, v, fpa = stats(s["position_inertial_m"], s["velocity_inertial_mps"])
+    dr = math.sqrt(sum((a - b) ** 2 for a, b in zip(s["position_inertial_m"], REF_R)))
+    print(f"{label:34s} dalt={alt - REF[0]:9.2f} m  dv={v - REF[1]:8.3f} m/s  dfpa={fpa - REF[2]:8.4f} deg"
+          f"  |dr|={dr:8.2f} m  t={s['time_s']:.6f}")
+
+
+def scale_table(text, which, vehicle, factor):
+    parts = text.split("[[vehicle]]")
+    v = parts[vehicle + 1]
+    i = v.index(f"[vehicle.aero.{which}]")
+    j = v.index("data = [", i)
+    k = v.index("],\n]", j)
+    seg = re.sub(r"-?\d+\.?\d*(e-?\d+)?", lambda m: repr(float(m.group(0)) * factor), v[j:k])
+    parts[vehicle + 1] = v[:j] + seg + v[k:]
+    return "[[vehicle]]".join(parts)
+
+
+base = (ROOT / "problems" / "shuttle_ascent.toml").read_text()
+as_post = base.replace('integrator = "rk4"', 'integrator = "rk4"\nlocate_switches = false')
+run(as_post, "as POST (switches not located)")
+run(base, "switches located (default)")
+run(scale_table(as_post, "cd", 0, 1.01), "as POST, stage-1 CD x1.01")
+run(as_post.replace('model = "spherical"', 'model = "spherical"\nmu_m3ps2 = %r' % (1.4076539e16 * 0.3048**3 * 1.0001)), "as POST, mu x1.0001")
+run(as_post.replace("[0.263, 0.338, 0.11, 0.302", "[0.263, 0.338, 0.31, 0.302"), "as POST, CD(M0.7, a=-5) 0.11->0.31")
