@@ -47,6 +47,26 @@ fn sqp_solves_the_shuttle_ascent() {
 }
 
 #[test]
+fn sqp_converges_from_a_cold_start() {
+    // All eight pitch rates at half POST's values.
+    let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
+    let (_, mut file) = parse_toml("shuttle_ascent.toml", &text).unwrap();
+    for ph in &mut file.phases {
+        if let Some(p) = ph.steering.as_mut().and_then(|s| s.pitch.as_mut()) {
+            p.c1 *= 0.5;
+        }
+    }
+    let nlp = SimNlp::new("shuttle_ascent.toml", "", &file).unwrap();
+    let sol = optim::solve(&nlp, &nlp.settings, &mut |_| {});
+    assert_eq!(sol.status, Status::Converged, "{}", sol.message);
+    assert!(sol.objective >= 7_882.5, "{}", sol.objective);
+    println!(
+        "cold start: {} iterations, {} simulations, {:.3} m/s",
+        sol.iterations, sol.evaluations, sol.objective
+    );
+}
+
+#[test]
 fn results_do_not_depend_on_the_thread_count() {
     let nlp = shuttle();
     let mut settings = nlp.settings.clone();

@@ -115,11 +115,6 @@ impl Table {
         }
         sum
     }
-
-    /// The state variables this table reads.
-    pub fn vars(&self) -> impl Iterator<Item = Var> + '_ {
-        self.axes.iter().map(|a| a.var)
-    }
 }
 
 /// How the vehicle's force coefficients are given.
