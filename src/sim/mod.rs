@@ -602,7 +602,7 @@ impl Simulator {
                 }
                 let hb = best.as_ref().map_or(h_used, |b| b.2);
                 let g_end = if hb < h_used {
-                    self.g(e, &self.fixed_step(ph, &cur, hb, None, run).0)
+                    self.g(e, &self.fixed_step(ph, &cur, hb, None, run))
                 } else {
                     g1
                 };
@@ -748,10 +748,7 @@ impl Simulator {
         run: &mut Run,
     ) -> Result<(Point, f64, f64), SimError> {
         match ph.integrator {
-            Integrator::Rk4 => {
-                let (p, _, _) = self.fixed_step(ph, cur, h, t_land, run);
-                Ok((p, h, phase.step_s))
-            }
+            Integrator::Rk4 => Ok((self.fixed_step(ph, cur, h, t_land, run), h, phase.step_s)),
             Integrator::DormandPrince {
                 rel_tol,
                 max_step_s,
@@ -760,7 +757,7 @@ impl Simulator {
                 let mut land =
                     t_land.filter(|tl| (tl - cur.t - h).abs() <= 1e-12 * tl.abs().max(1.0));
                 loop {
-                    let (p, err, _) = self.fixed_step_dp(ph, cur, h, land, rel_tol, run);
+                    let (p, err) = self.fixed_step_dp(ph, cur, h, land, rel_tol, run);
                     let factor = if err > 0.0 {
                         (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
                     } else {
@@ -791,12 +788,11 @@ impl Simulator {
         h: f64,
         t_land: Option<f64>,
         run: &mut Run,
-    ) -> (Point, f64, f64) {
+    ) -> Point {
         match ph.integrator {
-            Integrator::Rk4 => (self.rk4(ph, cur, h, t_land, run), 0.0, h),
+            Integrator::Rk4 => self.rk4(ph, cur, h, t_land, run),
             Integrator::DormandPrince { rel_tol, .. } => {
-                let (p, err, _) = self.fixed_step_dp(ph, cur, h, t_land, rel_tol, run);
-                (p, err, h)
+                self.fixed_step_dp(ph, cur, h, t_land, rel_tol, run).0
             }
         }
     }
@@ -854,7 +850,7 @@ impl Simulator {
         t_land: Option<f64>,
         rel_tol: f64,
         run: &mut Run,
-    ) -> (Point, f64, f64) {
+    ) -> (Point, f64) {
         const A: [[f64; 6]; 6] = [
             [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
             [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
@@ -917,7 +913,7 @@ impl Simulator {
         let e = (ep / scale(r0, r0))
             .max(ev / scale(v0, v0))
             .max(err[6].abs() / scale(y[6].abs() + ph.vehicle.structure_mass_kg, 0.0));
-        (p, e, h)
+        (p, e)
     }
 
     /// Illinois regula falsi on the step length for the crossing of `ev`
@@ -951,7 +947,7 @@ impl Simulator {
             if !(h > a && h < b) || ga.abs() < 1e-10 * gb.abs() {
                 h = 0.5 * (a + b);
             }
-            let (p, _, _) = self.fixed_step(ph, cur, h, None, run);
+            let p = self.fixed_step(ph, cur, h, None, run);
             let g = self.g(ev, &p);
             if crossed(ga, g, Direction::Any) || g == 0.0 {
                 b = h;
@@ -972,7 +968,7 @@ impl Simulator {
         }
         let p = match pb {
             Some(p) => p,
-            None => self.fixed_step(ph, cur, b, None, run).0,
+            None => self.fixed_step(ph, cur, b, None, run),
         };
         (p, b)
     }
