@@ -164,6 +164,15 @@ enum EvKind {
     Throttle,
 }
 
+/// A table axis approaching a boundary of its held segment from inside
+/// (`sign`·(value − boundary) < 0), with the curvature of its recent path.
+struct Excursion {
+    var: Var,
+    sign: f64,
+    boundary: f64,
+    curvature: f64,
+}
+
 #[derive(Clone, Copy, Debug)]
 struct Ev {
     kind: EvKind,
@@ -542,6 +551,15 @@ impl Simulator {
         let mut h_next = phase.step_s;
         let mut steps = 0usize;
         let mut grid_k: u64 = 1;
+        // RK4 grid steps split at located switches carry the truncation error
+        // of the unsplit step (see `split_correction`): `split` holds the grid
+        // step's start and the same pieces flown in its starting modes (`ph_l`).
+        let correct = phase.locate_switches && matches!(ph.integrator, Integrator::Rk4);
+        let mut ph_l = ph.clone();
+        let mut split: Option<(Point, Point)> = None;
+        // Table-axis values at the point before `cur` (time NaN: none yet).
+        let mut t_prev = f64::NAN;
+        let mut axis_prev = vec![0.0; ph.segments.len()];
         loop {
             steps += 1;
             if steps > MAX_STEPS_PER_PHASE {
@@ -612,6 +630,17 @@ impl Simulator {
                 let (p, hs) = self.locate(ph, &cur, e, g0, hb, g_end, run);
                 best = Some((*e, p, hs));
             }
+            // A table axis can leave its held segment and come back within the
+            // step (its ends then agree): look for that before the earliest
+            // crossing found, so such a pair appears with zero width.
+            if phase.locate_switches && t_prev.is_finite() {
+                let (hb, end) = best.as_ref().map_or((h_used, &next), |b| (b.2, &b.1));
+                if let Some(found) =
+                    self.hidden_excursion(ph, &cur, (t_prev, &axis_prev), end, hb, run)
+                {
+                    best = Some(found);
+                }
+            }
             // A held segment can be left and re-entered within one step (the
             // endpoints then agree): any axis found out of its segment at the
             // located point crossed earlier, so locate that crossing instead.
@@ -635,19 +664,26 @@ impl Simulator {
                 }
             }
             let Some((hit, mut p, _)) = best else {
+                let mut next = next;
+                if let Some((base, chain)) = split.take() {
+                    self.apply_split_correction(ph, &ph_l, &base, &chain, &mut next, run);
+                }
                 if !pending.is_empty() {
                     // (Not expected: a held segment left without a sign change.)
                     let mut n = next;
                     self.set_modes(ph, &n);
                     n.f = n.ctx.eval(&self.env, ph, n.t, n.tp, &n.y);
                     run.evaluations += 1;
-                    g_cur = evs.iter().map(|e| self.g(e, &n)).collect();
+                    g_cur.clear();
+                    g_cur.extend(evs.iter().map(|e| self.g(e, &n)));
+                    self.remember(ph, &cur, &mut t_prev, &mut axis_prev);
                     cur = n;
                 } else {
                     g_cur
                         .iter_mut()
                         .zip(&evs)
                         .for_each(|(g, e)| *g = self.g(e, &next));
+                    self.remember(ph, &cur, &mut t_prev, &mut axis_prev);
                     cur = next;
                 }
                 h_next = h_suggest;
@@ -659,13 +695,33 @@ impl Simulator {
                 }
                 continue;
             };
+            let switch = matches!(hit.kind, EvKind::Segment(_) | EvKind::Throttle);
+            if switch && correct {
+                // Fly this piece in the grid step's starting modes too.
+                let piece_end = p.t;
+                match &mut split {
+                    None => {
+                        ph_l.segments.copy_from_slice(&ph.segments);
+                        ph_l.limiting = ph.limiting;
+                        ph_l.burning = ph.burning;
+                        ph_l.frozen = true;
+                        let chain = self.rk4(&ph_l, &cur, piece_end - cur.t, Some(piece_end), run);
+                        split = Some((cur.clone(), chain));
+                    }
+                    Some((_, chain)) => {
+                        *chain = self.rk4(&ph_l, chain, piece_end - chain.t, Some(piece_end), run);
+                    }
+                }
+            } else if let Some((base, chain)) = split.take() {
+                self.apply_split_correction(ph, &ph_l, &base, &chain, &mut p, run);
+            }
             if opts.record {
                 run.trajectory.push(TrajectoryPoint {
                     phase: pi,
                     values: p.ctx.snapshot(&self.env),
                 });
             }
-            if matches!(hit.kind, EvKind::Segment(_) | EvKind::Throttle) {
+            if switch {
                 // Change of held mode: continue from the located point.
                 if hit.kind == EvKind::Throttle && p.ctx.throttle_switch <= 0.0 {
                     ph.limiting = !ph.limiting;
@@ -673,7 +729,9 @@ impl Simulator {
                 self.set_modes(ph, &p);
                 p.f = p.ctx.eval(&self.env, ph, p.t, p.tp, &p.y);
                 run.evaluations += 1;
-                g_cur = evs.iter().map(|e| self.g(e, &p)).collect();
+                g_cur.clear();
+                g_cur.extend(evs.iter().map(|e| self.g(e, &p)));
+                self.remember(ph, &cur, &mut t_prev, &mut axis_prev);
                 cur = p;
                 h_next = h_suggest;
                 continue;
@@ -730,10 +788,189 @@ impl Simulator {
             p.f = p.ctx.eval(&self.env, ph, p.t, p.tp, &p.y);
             run.evaluations += 1;
             evs.retain(|e| e.kind != EvKind::Depletion);
-            g_cur = evs.iter().map(|e| self.g(e, &p)).collect();
+            g_cur.clear();
+            g_cur.extend(evs.iter().map(|e| self.g(e, &p)));
+            self.remember(ph, &cur, &mut t_prev, &mut axis_prev);
             cur = p;
             h_next = h_suggest;
         }
+    }
+
+    /// Stores the time and table-axis values of `p` (the point before the next `cur`).
+    fn remember(&self, ph: &PhaseRt, p: &Point, t_prev: &mut f64, values: &mut [f64]) {
+        *t_prev = p.t;
+        for (v, axis) in values.iter_mut().zip(ph.vehicle.aero.axes()) {
+            *v = p.ctx.value(axis.var, &self.env);
+        }
+    }
+
+    /// A table axis that leaves its held segment and returns within the step
+    /// `cur → end` (`h`), both ends inside it: the entry crossing, located.
+    /// Searched only where the parabola through the previous point, `cur` and
+    /// `end` puts an extremum inside the step near a boundary.
+    fn hidden_excursion(
+        &self,
+        ph: &PhaseRt,
+        cur: &Point,
+        prev: (f64, &[f64]),
+        end: &Point,
+        h: f64,
+        run: &mut Run,
+    ) -> Option<(Ev, Point, f64)> {
+        let (t_prev, v_prev) = prev;
+        let (t0, t1) = (cur.t, end.t);
+        if !(t1 > t0 && t0 > t_prev) {
+            return None;
+        }
+        let mut found: Option<(Ev, Point, f64)> = None;
+        for (k, (seg, axis)) in ph.segments.iter().zip(ph.vehicle.aero.axes()).enumerate() {
+            let xs = &axis.breakpoints;
+            let v0 = cur.ctx.value(axis.var, &self.env);
+            let v1 = end.ctx.value(axis.var, &self.env);
+            // q(t) = v0 + s·(t − t0) + c·(t − t0)² through the three points.
+            let d = t1 - t0;
+            let c = ((v1 - v0) / d - (v0 - v_prev[k]) / (t0 - t_prev)) / (t1 - t_prev);
+            if c == 0.0 || !c.is_finite() {
+                continue;
+            }
+            let s = (v1 - v0) / d - c * d;
+            let t_ext = t0 - s / (2.0 * c);
+            if !(t_ext > t0 && t_ext < t1) {
+                continue;
+            }
+            let v_ext = v0 - s * s / (4.0 * c);
+            let (boundary, sign) = if c < 0.0 {
+                match xs.get(*seg) {
+                    Some(b) => (*b, 1.0),
+                    None => continue,
+                }
+            } else {
+                match seg.checked_sub(1).and_then(|i| xs.get(i)) {
+                    Some(b) => (*b, -1.0),
+                    None => continue,
+                }
+            };
+            let gap = |v: f64| sign * (v - boundary);
+            // Outside by more than the parabola's own bulge: nothing hidden.
+            if !(gap(v0) < 0.0 && gap(v1) < 0.0) || gap(v_ext) < -c.abs() * d * d {
+                continue;
+            }
+            let h_lim = found.as_ref().map_or(h, |f| f.2);
+            let shape = Excursion {
+                var: axis.var,
+                sign,
+                boundary,
+                curvature: c.abs(),
+            };
+            if let Some((tau, p)) = self.peak_search(ph, cur, &shape, h_lim, run) {
+                let ev = Ev {
+                    kind: EvKind::Segment(k),
+                    var: axis.var,
+                    target: boundary,
+                    dir: if sign > 0.0 {
+                        Direction::Increasing
+                    } else {
+                        Direction::Decreasing
+                    },
+                };
+                let g0 = self.g(&ev, cur);
+                let g1 = self.g(&ev, &p);
+                let (q, hq) = self.locate(ph, cur, &ev, g0, tau, g1, run);
+                found = Some((ev, q, hq));
+            }
+        }
+        found
+    }
+
+    /// Golden-section search of `(0, h)` for a point where `shape` reaches its
+    /// boundary; gives up once the bracket is too short for the curvature to
+    /// close the remaining gap.
+    fn peak_search(
+        &self,
+        ph: &PhaseRt,
+        cur: &Point,
+        shape: &Excursion,
+        h: f64,
+        run: &mut Run,
+    ) -> Option<(f64, Point)> {
+        const INV_PHI: f64 = 0.618_033_988_749_894_8;
+        let probe = |tau: f64, run: &mut Run| {
+            let p = self.fixed_step(ph, cur, tau, None, run);
+            let gap = shape.sign * (p.ctx.value(shape.var, &self.env) - shape.boundary);
+            (gap, p)
+        };
+        let (mut a, mut b) = (0.0, h);
+        let mut x1 = b - INV_PHI * (b - a);
+        let mut x2 = a + INV_PHI * (b - a);
+        let (mut f1, p) = probe(x1, run);
+        if f1 >= 0.0 {
+            return Some((x1, p));
+        }
+        let (mut f2, p) = probe(x2, run);
+        if f2 >= 0.0 {
+            return Some((x2, p));
+        }
+        for _ in 0..40 {
+            if f1.max(f2) + 2.0 * shape.curvature * (b - a) * (b - a) < 0.0 {
+                return None;
+            }
+            if f1 > f2 {
+                b = x2;
+                x2 = x1;
+                f2 = f1;
+                x1 = b - INV_PHI * (b - a);
+                let (f, p) = probe(x1, run);
+                if f >= 0.0 {
+                    return Some((x1, p));
+                }
+                f1 = f;
+            } else {
+                a = x1;
+                x1 = x2;
+                f1 = f2;
+                x2 = a + INV_PHI * (b - a);
+                let (f, p) = probe(x2, run);
+                if f >= 0.0 {
+                    return Some((x2, p));
+                }
+                f2 = f;
+            }
+        }
+        None
+    }
+
+    /// Adds to `end` (reached through pieces split at mode switches since
+    /// `base`) the difference between one RK4 step `base → end` and the same
+    /// pieces, both flown in the modes held at `base` (`ph_l`; `chain` is those
+    /// pieces up to the last switch). The split step then has the truncation
+    /// error of the unsplit one: a switch pair that appears with the inputs
+    /// (a table axis dipping across a breakpoint) changes the result by the
+    /// physics of the dip (∝ width³) instead of by moving RK4 nodes (∝ √ of
+    /// the input change), which kept the results from being smooth.
+    fn apply_split_correction(
+        &self,
+        ph: &PhaseRt,
+        ph_l: &PhaseRt,
+        base: &Point,
+        chain: &Point,
+        end: &mut Point,
+        run: &mut Run,
+    ) {
+        let t_e = end.t;
+        if t_e <= base.t {
+            return;
+        }
+        let full = self.rk4(ph_l, base, t_e - base.t, Some(t_e), run);
+        let last = if t_e > chain.t {
+            self.rk4(ph_l, chain, t_e - chain.t, Some(t_e), run)
+        } else {
+            chain.clone()
+        };
+        for i in 0..end.y.len() {
+            end.y[i] += full.y[i] - last.y[i];
+        }
+        end.f = end.ctx.eval(&self.env, ph, end.t, end.tp, &end.y);
+        run.evaluations += 1;
     }
 
     /// One accepted step of at most `h` (adaptive integrators may take less).
