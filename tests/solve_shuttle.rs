@@ -87,17 +87,26 @@ fn results_do_not_depend_on_the_thread_count() {
     assert_eq!(one.objective.to_bits(), two.objective.to_bits());
 }
 
-/// PGM, a first-order method, improves steadily on POST's pitch rates and
-/// stays feasible. (It does not reliably reach the SQP optimum: finite
-/// differences meet small jumps where a table breakpoint crossing appears and
-/// splits an RK4 step; see the README.)
+/// PGM (POST's method) from POST's pitch rates converges to within 0.5 m/s
+/// of the SQP optimum (the acceptance), and SQP's is no worse.
 #[test]
-fn pgm_improves_on_the_post_pitch_rates_and_stays_feasible() {
+fn pgm_converges_near_the_sqp_optimum() {
     let nlp = shuttle();
+    let sqp = optim::solve(&nlp, &nlp.settings, &mut |_| {});
     let mut settings = nlp.settings.clone();
     settings.method = Method::Pgm;
-    settings.max_iterations = 60;
-    let sol = optim::solve(&nlp, &settings, &mut |_| {});
-    assert!(sol.max_violation <= 1.0, "violation {}", sol.max_violation);
-    assert!(sol.objective > 7_881.3, "{}", sol.objective);
+    let pgm = optim::solve(&nlp, &settings, &mut |_| {});
+    assert_eq!(pgm.status, Status::Converged, "{}", pgm.message);
+    assert!(pgm.max_violation <= 1.0, "violation {}", pgm.max_violation);
+    assert!(
+        (pgm.objective - sqp.objective).abs() < 0.5,
+        "pgm {} vs sqp {}",
+        pgm.objective,
+        sqp.objective
+    );
+    assert!(sqp.objective >= pgm.objective - 1e-3);
+    println!(
+        "pgm: {} iterations, {} simulations, {:.3} m/s",
+        pgm.iterations, pgm.evaluations, pgm.objective
+    );
 }

@@ -20,7 +20,7 @@
 //! the optimization step not disturb the constraints. Converged when all
 //! constraints are within tolerance and either the first-order optimality
 //! (measured as SQP measures it) is within tolerance, or — POST's rule — the
-//! cost changed by less than 1e-9 (scaled) over three iterations with the
+//! cost changed by less than 1e-7 of itself (scaled, at least 1e-7) over three iterations with the
 //! optimality within ten tolerances; the message says which. A cost that no
 //! longer changes otherwise is a stall.
 
@@ -226,7 +226,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             small_changes += 1;
         }
         let change = e.f - et.f;
-        if !targeting && change.abs() < 1e-9 {
+        if !targeting && change.abs() < 1e-7 * e.f.abs().max(1.0) {
             small_changes += 1;
         } else {
             small_changes = 0;

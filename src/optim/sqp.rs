@@ -4,7 +4,12 @@
 //! that reduces the violation most instead of failing. Steps are limited by a
 //! trust radius and the bounds, and accepted by a backtracking line search on
 //! the ℓ1 merit f̂ + μ‖ĉ violation‖₁; a trial point whose simulation fails is
-//! a rejected step. Convergence is tested on the scaled KKT conditions.
+//! a rejected step. Convergence is tested on the scaled KKT conditions; as in
+//! PGM (POST's rule), a feasible point whose optimality is within ten
+//! tolerances also counts when the objective has stopped changing (relative
+//! change below 1e-7 for three iterations) or the QP predicts no gain: the
+//! simulated trajectory is only C¹ where a table axis touches a breakpoint,
+//! and near such optima the gradient is too sharp for the tolerance itself.
 //! Without an objective (targeting) the QP minimizes ½‖d‖²: the minimum-norm
 //! change of the scaled variables that meets the linearized targets.
 
@@ -33,6 +38,8 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
     let mut last_step = 0.0;
     let fd_hessian = !targeting && n <= settings.fd_hessian_max_variables;
     let mut restarted = false;
+    let mut f_prev = f64::NAN;
+    let mut stationary = 0;
     for k in 0..settings.max_iterations {
         // At the start of a small problem one batch gives the Hessian and the
         // derivatives together; otherwise plain finite differences.
@@ -84,6 +91,20 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         if k > 0 && viol <= 1.0 && opt <= settings.optimality_tolerance {
             return tr.finish(Status::Converged, "KKT conditions met", k);
         }
+        let acceptable = viol <= 1.0 && opt <= 10.0 * settings.optimality_tolerance;
+        if !targeting && (e.f - f_prev).abs() < 1e-7 * e.f.abs().max(1.0) {
+            stationary += 1;
+        } else {
+            stationary = 0;
+        }
+        f_prev = e.f;
+        if acceptable && stationary >= 3 {
+            return tr.finish(
+                Status::Converged,
+                "constraints met, optimality within ten tolerances and the objective stationary for three iterations (POST's rule)",
+                k,
+            );
+        }
         // Trust-region loop: QP step, accepted on the ratio of actual to
         // predicted merit reduction; a rejected step gets one second-order
         // correction (the QP again with the constraint values at the trial
@@ -134,6 +155,11 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                     )
                 } else if opt <= settings.optimality_tolerance {
                     (Status::Converged, "KKT conditions met")
+                } else if acceptable && !targeting {
+                    (
+                        Status::Converged,
+                        "constraints met, optimality within ten tolerances and no further gain predicted",
+                    )
                 } else {
                     (
                         Status::LineSearchFailed,
