@@ -1,8 +1,10 @@
 //! post-opt: a re-implementation of NASA's POST (Program to Optimize Simulated
 //! Trajectories). A multi-phase 3-DoF point-mass launch-vehicle simulator
 //! ([`sim`]) over physical models ([`models`]), driven by problem files
-//! ([`problem`]); [`report`] turns runs into tables, JSON and CSV.
+//! ([`problem`]); [`optim`] solves them, [`batch`] solves many cases; [`report`]
+//! turns runs into tables, JSON and CSV.
 
+pub mod batch;
 pub mod models;
 pub mod optim;
 pub mod problem;

@@ -8,8 +8,10 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Parser, Subcommand};
+use post_opt::batch::{self, Batch, BatchOptions, Cases, Shard};
 use post_opt::optim::{self, Method, Nlp, Settings};
 use post_opt::problem::build::parse_toml;
+use post_opt::problem::file::ProblemFile;
 use post_opt::problem::optimize::SimNlp;
 use post_opt::sim::vars::{Level, Var};
 use post_opt::{InputError, Problem, RunOptions, RunStatus, Simulator, report};
@@ -70,6 +72,53 @@ enum Command {
         #[arg(long)]
         describe: bool,
     },
+    /// Solve many cases of one problem in parallel: each case overrides some
+    /// problem paths (a CSV table and/or --sweep grids); results as JSON lines.
+    Batch {
+        /// Problem file (TOML with an [optimize] section).
+        file: PathBuf,
+        /// CSV of cases: a header of problem paths, one row of numbers per case.
+        #[arg(long)]
+        cases: Option<PathBuf>,
+        /// PATH=START:STOP:COUNT (repeatable; several make a grid, first outermost).
+        #[arg(long = "sweep", value_name = "PATH=START:STOP:COUNT")]
+        sweeps: Vec<String>,
+        /// Override the method of the file.
+        #[arg(long, value_parser = parse_method)]
+        method: Option<Method>,
+        /// Threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// JSON-lines output, one line per case (default: stdout).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Also write the results as a CSV table at the end.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Keep the cases already in --out and solve only the missing ones.
+        #[arg(long)]
+        resume: bool,
+        /// Start each case from the solution of its nearest earlier case.
+        #[arg(long)]
+        warm_start: bool,
+        /// Solve only slice K of N (case i belongs to slice i mod N + 1).
+        #[arg(long, value_name = "K/N", value_parser = Shard::parse)]
+        shard: Option<Shard>,
+        /// No progress bar and no summary.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Join the JSON-lines outputs of batch shards into one file ordered by case.
+    Merge {
+        /// Shard outputs.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write the merged results as a CSV table.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+    },
     /// List the state variables (keys with units) usable for steering, tables, events and constraints.
     Variables,
 }
@@ -95,6 +144,34 @@ fn main() -> ExitCode {
         } => solve(&file, method, json, write_solved.as_deref(), csv.as_deref()),
         Command::Compare { file, methods } => compare(&file, &methods),
         Command::Eval { file, describe } => eval_server(&file, describe),
+        Command::Batch {
+            file,
+            cases,
+            sweeps,
+            method,
+            jobs,
+            out,
+            csv,
+            resume,
+            warm_start,
+            shard,
+            quiet,
+        } => batch(
+            &file,
+            cases.as_deref(),
+            &sweeps,
+            method,
+            warm_start,
+            BatchOptions {
+                jobs,
+                shard,
+                resume,
+                out,
+                csv,
+                progress: !quiet,
+            },
+        ),
+        Command::Merge { inputs, out, csv } => merge(&inputs, &out, csv.as_deref()),
         Command::Variables => {
             let mut out = String::new();
             for v in Var::ALL {
@@ -161,6 +238,12 @@ fn simulate(file: &Path, csv: Option<&Path>, json: bool) -> Result<ExitCode, Inp
 
 /// Reads a TOML problem with an [optimize] section.
 fn load_nlp(file: &Path) -> Result<SimNlp, InputError> {
+    let (name, text, pf) = read_toml_problem(file)?;
+    SimNlp::new(&name, &text, &pf)
+}
+
+/// Reads and parses a TOML problem file: (name, text, file struct).
+fn read_toml_problem(file: &Path) -> Result<(String, String, ProblemFile), InputError> {
     let name = file.display().to_string();
     if file
         .extension()
@@ -176,7 +259,7 @@ fn load_nlp(file: &Path) -> Result<SimNlp, InputError> {
         message: e.to_string(),
     })?;
     let (_, pf) = parse_toml(&name, &text)?;
-    SimNlp::new(&name, &text, &pf)
+    Ok((name, text, pf))
 }
 
 fn solve(
@@ -282,6 +365,86 @@ fn compare(file: &Path, methods: &str) -> Result<ExitCode, InputError> {
     } else {
         ExitCode::from(5)
     })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn batch(
+    file: &Path,
+    cases: Option<&Path>,
+    sweeps: &[String],
+    method: Option<Method>,
+    warm_start: bool,
+    opts: BatchOptions,
+) -> Result<ExitCode, InputError> {
+    let usage = |message: &str| InputError::Missing {
+        path: file.display().to_string(),
+        message: message.to_string(),
+    };
+    if opts.jobs == Some(0) {
+        return Err(usage("--jobs must be at least 1"));
+    }
+    if opts.resume && opts.out.is_none() {
+        return Err(usage("--resume needs --out (the file to finish)"));
+    }
+    let table = match (cases, sweeps.is_empty()) {
+        (None, true) => {
+            return Err(usage(
+                "give the cases: --cases FILE.csv and/or --sweep PATH=START:STOP:COUNT",
+            ));
+        }
+        (Some(c), true) => Cases::from_csv(c)?,
+        (None, false) => Cases::from_sweeps(sweeps)?,
+        (Some(c), false) => Cases::from_csv(c)?.product(&Cases::from_sweeps(sweeps)?)?,
+    };
+    let (name, text, pf) = read_toml_problem(file)?;
+    let batch = Batch::new(&name, &text, &pf, table, method, warm_start)?;
+    let quiet = !opts.progress;
+    let s = batch.run(&opts)?;
+    if !quiet {
+        let solved = s.cases - s.resumed;
+        eprintln!(
+            "batch: {} cases: {} converged, {} not converged{}; {:.2} s, {:.1} cases/s{}",
+            s.cases,
+            s.converged,
+            s.not_converged,
+            if s.resumed > 0 {
+                format!(" ({} resumed)", s.resumed)
+            } else {
+                String::new()
+            },
+            s.wall_time_s,
+            solved as f64 / s.wall_time_s.max(1e-9),
+            if solved > 0 {
+                format!(
+                    ", {:.1} iterations per case",
+                    s.iterations as f64 / solved as f64
+                )
+            } else {
+                String::new()
+            }
+        );
+    }
+    Ok(if s.converged == s.cases {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(5)
+    })
+}
+
+fn merge(inputs: &[PathBuf], out: &Path, csv: Option<&Path>) -> Result<ExitCode, InputError> {
+    let paths: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+    let total = batch::merge(&paths, out)?;
+    if let Some(c) = csv {
+        let (lines, _) = batch::read_lines(out)?;
+        let refs: Vec<&batch::CaseLine> = lines.iter().collect();
+        batch::write_csv_table(&refs, c)?;
+    }
+    eprintln!(
+        "merged {} files: {total} cases in {}",
+        inputs.len(),
+        out.display()
+    );
+    Ok(ExitCode::SUCCESS)
 }
 
 fn num(x: f64) -> Value {

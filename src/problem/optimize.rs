@@ -175,7 +175,8 @@ fn indexed(seg: &str) -> (&str, Option<usize>) {
 }
 
 impl Slot {
-    fn resolve(file: &ProblemFile, path: &str) -> Result<Slot, String> {
+    /// The field `path` addresses (it may be unset in the file).
+    fn address(file: &ProblemFile, path: &str) -> Result<Slot, String> {
         let segs: Vec<&str> = path.split('.').collect();
         let phase_idx = |name: &str| {
             file.phases
@@ -279,6 +280,12 @@ impl Slot {
                     .into());
             }
         };
+        Ok(slot)
+    }
+
+    /// Like [`Slot::address`], and the file must give it a value to start from.
+    fn resolve(file: &ProblemFile, path: &str) -> Result<Slot, String> {
+        let slot = Slot::address(file, path)?;
         slot.get(file)
             .ok_or_else(|| format!("'{path}' has no value in the file to start from"))?;
         Ok(slot)
@@ -380,6 +387,120 @@ impl Slot {
             },
         }
     }
+}
+
+/// Sets the numeric field `path` of a problem file: any path an independent
+/// variable may use, or a setting of `[optimize]`: `optimize.max_iterations`,
+/// `optimize.optimality_tolerance`, `optimize.fd_step`, `optimize.max_step`,
+/// `optimize.objective.scale`, `optimize.variable[i].lower|upper|typical`,
+/// `optimize.constraint[i].target|min|max|tolerance` or, when one constraint is
+/// on that state variable, `optimize.constraint.VARIABLE.FIELD`.
+pub fn set_path(file: &mut ProblemFile, path: &str, value: f64) -> Result<(), String> {
+    if !value.is_finite() {
+        return Err(format!("{value} is not a finite number"));
+    }
+    if let Some(rest) = path.strip_prefix("optimize.") {
+        return set_optimize(file, rest, value);
+    }
+    Slot::address(file, path)?.set(file, value);
+    Ok(())
+}
+
+fn set_optimize(file: &mut ProblemFile, rest: &str, value: f64) -> Result<(), String> {
+    let Some(section) = &file.optimize else {
+        return Err("the problem has no [optimize] section".into());
+    };
+    let mut opt: OptimizeFile = section
+        .clone()
+        .try_into()
+        .map_err(|e: toml::de::Error| format!("[optimize]: {}", e.message()))?;
+    let segs: Vec<&str> = rest.split('.').collect();
+    let constraint_field = |c: &mut ConstraintFile, name: &str, f: &str| -> Result<(), String> {
+        let equality = c.target.is_some();
+        match f {
+            "target" if equality => c.target = Some(value),
+            "min" | "max" if equality => {
+                return Err(format!("{name} is an equality (target); set its target"));
+            }
+            "target" => return Err(format!("{name} is an inequality; set its min or max")),
+            "min" => c.min = Some(value),
+            "max" => c.max = Some(value),
+            "tolerance" => c.tolerance = Some(value),
+            _ => {
+                return Err(format!(
+                    "a constraint has target, min, max and tolerance, not '{f}'"
+                ));
+            }
+        }
+        Ok(())
+    };
+    match segs.as_slice() {
+        ["max_iterations"] => {
+            if !(value >= 1.0 && value.fract() == 0.0 && value < 1e9) {
+                return Err(format!(
+                    "max_iterations must be a whole number >= 1, not {value}"
+                ));
+            }
+            opt.max_iterations = Some(value as usize);
+        }
+        ["optimality_tolerance"] => opt.optimality_tolerance = Some(value),
+        ["fd_step"] => opt.fd_step = Some(value),
+        ["max_step"] => opt.max_step = Some(value),
+        ["objective", "scale"] => {
+            opt.objective
+                .as_mut()
+                .ok_or("the problem has no [optimize.objective]")?
+                .scale = Some(value);
+        }
+        [c, f] if indexed(c).0 == "constraint" => {
+            let n = opt.constraints.len();
+            let i = indexed(c)
+                .1
+                .filter(|i| *i < n)
+                .ok_or_else(|| format!("there are {n} constraints: constraint[0..{n}]"))?;
+            constraint_field(&mut opt.constraints[i], &format!("constraint[{i}]"), f)?;
+        }
+        ["constraint", var, f] => {
+            let on: Vec<usize> = (0..opt.constraints.len())
+                .filter(|i| opt.constraints[*i].variable == *var)
+                .collect();
+            match on.as_slice() {
+                [i] => constraint_field(&mut opt.constraints[*i], &format!("constraint.{var}"), f)?,
+                [] => return Err(format!("no constraint is on '{var}'")),
+                _ => {
+                    return Err(format!(
+                        "{} constraints are on '{var}': say constraint[i] (i in {on:?})",
+                        on.len()
+                    ));
+                }
+            }
+        }
+        [v, f] if indexed(v).0 == "variable" => {
+            let n = opt.variables.len();
+            let i = indexed(v)
+                .1
+                .filter(|i| *i < n)
+                .ok_or_else(|| format!("there are {n} variables: variable[0..{n}]"))?;
+            let var = &mut opt.variables[i];
+            match *f {
+                "lower" => var.lower = Some(value),
+                "upper" => var.upper = Some(value),
+                "typical" => var.typical = Some(value),
+                _ => {
+                    return Err(format!(
+                        "a variable has lower, upper and typical, not '{f}'"
+                    ));
+                }
+            }
+        }
+        _ => {
+            return Err("expected optimize.max_iterations, optimality_tolerance, fd_step, max_step, \
+                        objective.scale, variable[i].FIELD, constraint[i].FIELD or constraint.VARIABLE.FIELD"
+                .into());
+        }
+    }
+    file.optimize = Some(toml::Value::try_from(&opt).map_err(|e| e.to_string())?);
+    Ok(())
 }
 
 fn poly<'a>(f: &'a ProblemFile, i: usize, angle: &str) -> Option<&'a PolyFile> {
@@ -621,6 +742,14 @@ impl SimNlp {
             record,
             settings,
         })
+    }
+
+    /// Starts the optimization from `x` (clamped to the bounds) instead of the
+    /// file's values; scaling (typical sizes) stays as the file gives it.
+    pub fn start_from(&mut self, x: &[f64]) {
+        for (v, x) in self.vars.iter_mut().zip(x) {
+            v.initial = x.clamp(v.lower, v.upper);
+        }
     }
 
     /// The problem file with `x` put in.

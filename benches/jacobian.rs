@@ -1,0 +1,43 @@
+//! The shuttle ascent's forward-difference Jacobian (8 perturbed
+//! simulations): serially, and in parallel with rayon on all cores.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use post_opt::optim::Nlp;
+use post_opt::problem::build::parse_toml;
+use post_opt::problem::optimize::SimNlp;
+use rayon::prelude::*;
+
+fn perturbed(nlp: &SimNlp, x0: &[f64], j: usize) -> Vec<f64> {
+    let mut x = x0.to_vec();
+    x[j] *= 1.0 + 1e-6;
+    nlp.eval(&x).map(|e| e.c).unwrap_or_default()
+}
+
+fn bench(c: &mut Criterion) {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/shuttle_ascent.toml");
+    let text = std::fs::read_to_string(&path).expect("problem file");
+    let (_, file) = parse_toml("shuttle_ascent.toml", &text).expect("parse");
+    let nlp = SimNlp::new("shuttle_ascent.toml", &text, &file).expect("optimize section");
+    let x0: Vec<f64> = nlp.variables().iter().map(|v| v.initial).collect();
+    let mut group = c.benchmark_group("shuttle_jacobian");
+    group.bench_function("serial", |b| {
+        b.iter(|| {
+            (0..x0.len())
+                .map(|j| perturbed(&nlp, &x0, j))
+                .collect::<Vec<_>>()
+        })
+    });
+    group.bench_function("rayon", |b| {
+        b.iter(|| {
+            (0..x0.len())
+                .into_par_iter()
+                .map(|j| perturbed(&nlp, &x0, j))
+                .collect::<Vec<_>>()
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

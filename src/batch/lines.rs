@@ -1,0 +1,348 @@
+//! The batch output: one JSON object per line and case. Reading it back
+//! (for `--resume` and `merge`), detecting a torn last line, merging shards,
+//! and the same results as a CSV table.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::Path;
+
+use serde_json::Value;
+
+use crate::problem::error::{InputError, Location};
+
+/// One case's result line, parsed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaseLine {
+    pub case: usize,
+    pub batch: String,
+    pub total_cases: usize,
+    pub status: String,
+    /// The line as written (no newline).
+    pub text: String,
+    pub value: Value,
+}
+
+impl CaseLine {
+    /// Parses one output line.
+    pub fn parse(text: &str) -> Result<CaseLine, String> {
+        let value: Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        let field = |k: &str| value.get(k).ok_or_else(|| format!("no '{k}'"));
+        let uint = |k: &str| {
+            field(k)?
+                .as_u64()
+                .map(|v| v as usize)
+                .ok_or_else(|| format!("'{k}' is not a whole number"))
+        };
+        let string = |k: &str| {
+            field(k)?
+                .as_str()
+                .map(str::to_string)
+                .ok_or_else(|| format!("'{k}' is not a string"))
+        };
+        Ok(CaseLine {
+            case: uint("case")?,
+            batch: string("batch")?,
+            total_cases: uint("total_cases")?,
+            status: string("status")?,
+            text: text.to_string(),
+            value,
+        })
+    }
+
+    /// The case's input values by column.
+    pub fn inputs(&self) -> BTreeMap<String, f64> {
+        self.value
+            .get("inputs")
+            .and_then(Value::as_object)
+            .map(|m| {
+                m.iter()
+                    .filter_map(|(k, v)| v.as_f64().map(|v| (k.clone(), v)))
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+
+    /// Variables (name, value): the solution when the case converged, else
+    /// the point it started from. What a warm-started neighbour starts from.
+    pub fn start_for_neighbours(&self) -> Option<Vec<f64>> {
+        let key = if self.status == "converged" {
+            "final"
+        } else {
+            "initial"
+        };
+        self.value
+            .get("variables")?
+            .as_array()?
+            .iter()
+            .map(|v| v.get(key).and_then(Value::as_f64))
+            .collect()
+    }
+}
+
+/// Reads an output file. Returns the lines and the byte length of the valid
+/// part: a last line without its newline or not valid JSON (a run killed while
+/// writing) is dropped; a bad line before the last is an error.
+pub fn read_lines(path: &Path) -> Result<(Vec<CaseLine>, usize), InputError> {
+    let name = path.display().to_string();
+    let text = match std::fs::read(path) {
+        Ok(bytes) => String::from_utf8_lossy(&bytes).into_owned(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Vec::new(), 0)),
+        Err(e) => {
+            return Err(InputError::Io {
+                path: name,
+                message: e.to_string(),
+            });
+        }
+    };
+    let mut lines = Vec::new();
+    let mut valid = 0;
+    let mut offset = 0;
+    let mut line_no = 0;
+    while offset < text.len() {
+        line_no += 1;
+        let rest = &text[offset..];
+        let (line, complete) = match rest.find('\n') {
+            Some(nl) => (&rest[..nl], true),
+            None => (rest, false),
+        };
+        let end = offset + line.len() + usize::from(complete);
+        let last = end >= text.len();
+        if line.trim().is_empty() {
+            offset = end;
+            if complete {
+                valid = end;
+            }
+            continue;
+        }
+        match CaseLine::parse(line) {
+            Ok(l) if complete => {
+                lines.push(l);
+                valid = end;
+            }
+            // A torn last line: redone.
+            _ if last => break,
+            Ok(_) | Err(_) => {
+                let message = CaseLine::parse(line)
+                    .err()
+                    .unwrap_or_else(|| "line without newline".into());
+                return Err(InputError::Syntax {
+                    path: name,
+                    at: Location {
+                        line: line_no,
+                        column: 1,
+                    },
+                    message: format!("not a batch result line: {message}"),
+                });
+            }
+        }
+        offset = end;
+    }
+    Ok((lines, valid))
+}
+
+/// Joins shard outputs into one file ordered by case, checking that they are
+/// of one batch and that every case is there exactly once. Returns the number
+/// of cases.
+pub fn merge(inputs: &[&Path], out: &Path) -> Result<usize, InputError> {
+    let bad = |path: &Path, message: String| InputError::Missing {
+        path: path.display().to_string(),
+        message,
+    };
+    let mut by_case: BTreeMap<usize, (CaseLine, &Path)> = BTreeMap::new();
+    let mut batch: Option<(String, usize, &Path)> = None;
+    for path in inputs {
+        let (lines, valid) = read_lines(path)?;
+        let size = std::fs::metadata(path)
+            .map(|m| m.len() as usize)
+            .unwrap_or(0);
+        if !path.exists() {
+            return Err(bad(path, "no such file".into()));
+        }
+        if valid < size {
+            return Err(bad(
+                path,
+                "its last line is torn (the run was interrupted): finish it with --resume first"
+                    .into(),
+            ));
+        }
+        for line in lines {
+            match &batch {
+                None => batch = Some((line.batch.clone(), line.total_cases, path)),
+                Some((id, total, first)) => {
+                    if *id != line.batch || *total != line.total_cases {
+                        return Err(bad(
+                            path,
+                            format!(
+                                "case {} is of another batch than {} (batch {} of {} cases, not {id} of {total})",
+                                line.case,
+                                first.display(),
+                                line.batch,
+                                line.total_cases
+                            ),
+                        ));
+                    }
+                }
+            }
+            if let Some((_, other)) = by_case.get(&line.case) {
+                return Err(bad(
+                    path,
+                    format!("case {} is also in {}", line.case, other.display()),
+                ));
+            }
+            by_case.insert(line.case, (line, path));
+        }
+    }
+    let Some((_, total, _)) = batch else {
+        return Err(bad(
+            inputs.first().copied().unwrap_or(out),
+            "no result lines".into(),
+        ));
+    };
+    let missing: Vec<usize> = (0..total).filter(|i| !by_case.contains_key(i)).collect();
+    if !missing.is_empty() {
+        let shown: Vec<String> = missing.iter().take(10).map(usize::to_string).collect();
+        return Err(bad(
+            out,
+            format!(
+                "{} of {total} cases are missing: {}{}",
+                missing.len(),
+                shown.join(", "),
+                if missing.len() > 10 { ", ..." } else { "" }
+            ),
+        ));
+    }
+    if let Some(extra) = by_case.keys().find(|c| **c >= total) {
+        return Err(bad(
+            out,
+            format!("case {extra} is beyond the {total} cases"),
+        ));
+    }
+    let lines: Vec<&CaseLine> = by_case.values().map(|(l, _)| l).collect();
+    write_sorted(&lines, out)?;
+    Ok(total)
+}
+
+/// Writes lines (already ordered) to `out` atomically (a temporary file renamed).
+pub(crate) fn write_sorted(lines: &[&CaseLine], out: &Path) -> Result<(), InputError> {
+    let io = |e: std::io::Error| InputError::Io {
+        path: out.display().to_string(),
+        message: e.to_string(),
+    };
+    let mut tmp = out.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = std::path::PathBuf::from(tmp);
+    {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(&tmp).map_err(io)?);
+        for l in lines {
+            f.write_all(l.text.as_bytes()).map_err(io)?;
+            f.write_all(b"\n").map_err(io)?;
+        }
+        f.flush().map_err(io)?;
+    }
+    std::fs::rename(&tmp, out).map_err(io)
+}
+
+/// Writes result lines as a CSV table: case, the inputs, status, objective,
+/// counts, the final variables, the final-state values, timing.
+pub fn write_csv_table(lines: &[&CaseLine], out: &Path) -> Result<(), InputError> {
+    let err = |message: String| InputError::Io {
+        path: out.display().to_string(),
+        message,
+    };
+    let keys = |l: &CaseLine, k: &str| -> Vec<String> {
+        match l.value.get(k) {
+            Some(Value::Object(m)) => m.keys().cloned().collect(),
+            Some(Value::Array(a)) => a
+                .iter()
+                .filter_map(|v| v.get("name").and_then(Value::as_str).map(str::to_string))
+                .collect(),
+            _ => Vec::new(),
+        }
+    };
+    let first = lines.first();
+    let inputs = first.map(|l| keys(l, "inputs")).unwrap_or_default();
+    let variables = first.map(|l| keys(l, "variables")).unwrap_or_default();
+    let finals = lines
+        .iter()
+        .find(|l| l.value.get("final").is_some_and(Value::is_object))
+        .map(|l| keys(l, "final"))
+        .unwrap_or_default();
+    let scalars = [
+        "status",
+        "objective",
+        "iterations",
+        "simulations",
+        "max_constraint_violation",
+        "warm_start_from",
+    ];
+    let mut w = csv::Writer::from_path(out).map_err(|e| err(e.to_string()))?;
+    let mut header = vec!["case".to_string()];
+    header.extend(inputs.iter().cloned());
+    header.extend(scalars.iter().map(|s| s.to_string()));
+    header.extend(variables.iter().cloned());
+    header.extend(finals.iter().map(|k| format!("final.{k}")));
+    header.push("wall_time_s".into());
+    w.write_record(&header).map_err(|e| err(e.to_string()))?;
+    let cell = |v: Option<&Value>| match v {
+        None | Some(Value::Null) => String::new(),
+        Some(Value::String(s)) => s.clone(),
+        Some(v) => v.to_string(),
+    };
+    for l in lines {
+        let mut row = vec![l.case.to_string()];
+        row.extend(
+            inputs
+                .iter()
+                .map(|k| cell(l.value.get("inputs").and_then(|m| m.get(k)))),
+        );
+        row.extend(scalars.iter().map(|k| cell(l.value.get(*k))));
+        let vars = l.value.get("variables").and_then(Value::as_array);
+        row.extend(variables.iter().map(|name| {
+            cell(
+                vars.and_then(|a| {
+                    a.iter()
+                        .find(|v| v.get("name").and_then(Value::as_str) == Some(name))
+                })
+                .and_then(|v| v.get("final")),
+            )
+        }));
+        row.extend(
+            finals
+                .iter()
+                .map(|k| cell(l.value.get("final").and_then(|m| m.get(k)))),
+        );
+        row.push(cell(l.value.get("wall_time_s")));
+        w.write_record(&row).map_err(|e| err(e.to_string()))?;
+    }
+    w.flush().map_err(|e| err(e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(case: usize) -> String {
+        format!(
+            r#"{{"batch":"b1","case":{case},"total_cases":3,"status":"converged","inputs":{{"a":{case}}}}}"#
+        )
+    }
+
+    #[test]
+    fn torn_last_line_is_dropped_and_a_torn_middle_line_is_an_error() {
+        let dir = std::env::temp_dir().join(format!("post-opt-lines-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("out.jsonl");
+        let good = format!("{}\n{}\n", line(0), line(2));
+        std::fs::write(&p, format!("{good}{}", &line(1)[..20])).unwrap();
+        let (lines, valid) = read_lines(&p).unwrap();
+        assert_eq!(lines.iter().map(|l| l.case).collect::<Vec<_>>(), [0, 2]);
+        assert_eq!(valid, good.len());
+        // complete JSON but no newline: also torn (the write may have stopped there)
+        std::fs::write(&p, format!("{good}{}", line(1))).unwrap();
+        assert_eq!(read_lines(&p).unwrap().1, good.len());
+        std::fs::write(&p, format!("{}\n{{bad\n{}\n", line(0), line(1))).unwrap();
+        let e = read_lines(&p).unwrap_err().to_string();
+        assert!(e.contains(":2:1"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

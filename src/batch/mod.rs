@@ -1,0 +1,12 @@
+//! Batches of cases: one problem file solved many times with some of its
+//! numbers replaced per case (from a CSV table or a sweep grid), in parallel,
+//! streamed to JSON lines that an interrupted run resumes and shards merge.
+//! Knows problem paths and the optimizer's entry point, nothing of physics.
+
+mod cases;
+mod lines;
+mod run;
+
+pub use cases::{Cases, Shard};
+pub use lines::{CaseLine, merge, read_lines, write_csv_table};
+pub use run::{Batch, BatchOptions, Summary};
