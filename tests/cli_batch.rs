@@ -349,3 +349,42 @@ fn a_case_that_cannot_be_built_is_a_row_not_a_crash() {
     );
     assert_eq!(c[&1]["status"], "converged");
 }
+
+/// The acceptance sweep: launch azimuth 80–100° × target altitude
+/// 85–110 km, 100 cases, all converge, the same lines on 1 and 2 threads.
+#[test]
+fn the_azimuth_altitude_sweep_converges_everywhere() {
+    let sweeps = [
+        "--sweep",
+        "launch.azimuth_deg=80:100:10",
+        "--sweep",
+        "optimize.constraint.altitude_m.target=85000:110000:10",
+    ];
+    let (one, two) = (tmp("sweep1.jsonl"), tmp("sweep2.jsonl"));
+    let mut args = sweeps.to_vec();
+    args.extend(["--jobs", "2"]);
+    ok(&batch(&args, &two));
+    let b = cases(&two);
+    assert_eq!(b.len(), 100);
+    let failed: Vec<_> = b
+        .values()
+        .filter(|v| v["status"] != "converged")
+        .map(|v| (v["case"].clone(), v["message"].clone()))
+        .collect();
+    assert!(failed.is_empty(), "{failed:?}");
+    for v in b.values() {
+        let target = v["inputs"]["optimize.constraint.altitude_m.target"]
+            .as_f64()
+            .unwrap();
+        let alt = v["final"]["altitude_m"].as_f64().unwrap();
+        assert!(
+            (alt - target).abs() <= 0.5,
+            "case {}: {alt} vs {target}",
+            v["case"]
+        );
+    }
+    args = sweeps.to_vec();
+    args.extend(["--jobs", "1"]);
+    ok(&batch(&args, &one));
+    assert_eq!(cases(&one), b);
+}
