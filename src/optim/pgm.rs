@@ -39,6 +39,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
     let targeting = nlp.objective().is_none();
     let mut desired = 1e-3 * e.f.abs().max(1e-6);
     let mut small_changes = 0;
+    let mut restarts = 0;
     let mut last_step = 0.0;
     let mut w_inv_sqrt = vec![1.0; n];
     for k in 0..settings.max_iterations {
@@ -129,18 +130,27 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         }
         if small_changes >= 3 {
             // POST's rule: the cost no longer changes over successive iterations.
-            let (status, msg) = if viol <= 1.0 && opt <= 10.0 * settings.optimality_tolerance {
-                (
+            if viol <= 1.0 && opt <= 10.0 * settings.optimality_tolerance {
+                return tr.finish(
                     Status::Converged,
                     "constraints met and the cost change below tolerance for three iterations (POST's rule)",
-                )
+                    k,
+                );
+            }
+            // Feasible but not yet stationary: the desired cost change has
+            // shrunk too far (zig-zag); start it over a few times first.
+            if viol <= 1.0 && restarts < 5 {
+                restarts += 1;
+                small_changes = 0;
+                desired = 1e-3 * e.f.abs().max(1e-6);
             } else {
-                (
-                    Status::LineSearchFailed,
-                    "stalled: the cost no longer changes, constraints not met",
-                )
-            };
-            return tr.finish(status, msg, k);
+                let msg = if viol > 1.0 {
+                    "stalled: the cost no longer changes, constraints not met"
+                } else {
+                    "stalled: the cost no longer changes, optimality above ten tolerances"
+                };
+                return tr.finish(Status::LineSearchFailed, msg, k);
+            }
         }
         let gp2 = dot(&gp, &gp);
         let du_o: Vec<f64> = if targeting || gp2 == 0.0 {
@@ -192,6 +202,28 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                     if let Ok(et) = tr.sc.eval(&xt) {
                         tr.offer(&xt, &et);
                         tried.push((a, xt, et));
+                    }
+                }
+            }
+        }
+        // None better than the correction alone: the cost is curved on a
+        // shorter scale than the desired change; backtrack along the step.
+        if !targeting && tried.len() >= 2 {
+            let f_corr = tried[0].2.f;
+            let v0 = tr.sc.violation(&tried[0].2.c).max(10.0);
+            let better = |t: &(f64, Vec<f64>, super::Eval), tr: &Tracker| {
+                t.0 > 0.0 && t.2.f < f_corr && tr.sc.violation(&t.2.c) <= v0
+            };
+            if tried[0].0 == 0.0 && !tried.iter().any(|t| better(t, &tr)) {
+                for a in [0.1, 0.01, 0.001] {
+                    let xt = trial(a);
+                    tr.evaluations += 1;
+                    if let Ok(et) = tr.sc.eval(&xt) {
+                        tr.offer(&xt, &et);
+                        tried.push((a, xt, et));
+                        if tried.last().is_some_and(|t| better(t, &tr)) {
+                            break;
+                        }
                     }
                 }
             }

@@ -1175,13 +1175,18 @@ impl Simulator {
                 break;
             }
             let mut h = b - gb * (b - a) / (gb - ga);
-            // A negligible value at b: b is the root. Bisect when the secant is
-            // unusable: outside the bracket, or a negligible value at a (a
-            // crossing that starts exactly on its boundary).
+            // A negligible value at b: b is the root. A negligible value at a
+            // reached by iterating: the root is just past a, so step twice the
+            // secant distance from a to land on the crossed side. Bisect when
+            // the secant is unusable: outside the bracket, or a crossing that
+            // starts exactly on its boundary (a = 0, g clamped).
             if gb.abs() < 1e-10 * ga.abs() {
                 break;
             }
-            if !(h > a && h < b) || ga.abs() < 1e-10 * gb.abs() {
+            if ga.abs() < 1e-10 * gb.abs() && a > 0.0 {
+                let past = -2.0 * ga * (b - a) / (gb - ga);
+                h = a + past.max(0.25e-12 * h1).min(0.5 * (b - a));
+            } else if !(h > a && h < b) || ga.abs() < 1e-10 * gb.abs() {
                 h = 0.5 * (a + b);
             }
             let p = self.fixed_step(ph, cur, h, None, run);
