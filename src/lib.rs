@@ -2,11 +2,12 @@
 //! Trajectories). A multi-phase 3-DoF point-mass launch-vehicle simulator
 //! ([`sim`]) over physical models ([`models`]), driven by problem files
 //! ([`problem`]); [`optim`] solves them, [`batch`] solves many cases; [`report`]
-//! turns runs into tables, JSON and CSV.
+//! turns runs into tables, JSON and CSV, [`plot`] into figures.
 
 pub mod batch;
 pub mod models;
 pub mod optim;
+pub mod plot;
 pub mod problem;
 pub mod report;
 pub mod sim;

@@ -10,6 +10,7 @@ use std::time::Instant;
 use clap::{Parser, Subcommand};
 use post_opt::batch::{self, Batch, BatchOptions, Cases, Shard};
 use post_opt::optim::{self, Method, Nlp, Settings};
+use post_opt::plot::{self, Format};
 use post_opt::problem::build::parse_toml;
 use post_opt::problem::file::ProblemFile;
 use post_opt::problem::optimize::SimNlp;
@@ -28,6 +29,31 @@ struct Cli {
     command: Command,
 }
 
+/// Figure options shared by the commands that can plot.
+#[derive(clap::Args, Clone, Debug)]
+struct PlotArgs {
+    /// Also draw figures into this directory.
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
+    /// Figure formats, comma-separated (svg, png).
+    #[arg(long, default_value = "svg,png", value_parser = parse_formats, value_name = "svg,png")]
+    plot_format: Formats,
+}
+
+/// Parsed `--plot-format` / `--format`.
+#[derive(Clone, Debug)]
+struct Formats(Vec<Format>);
+
+fn parse_formats(s: &str) -> Result<Formats, String> {
+    s.split(',')
+        .map(|f| {
+            Format::parse(f.trim())
+                .ok_or_else(|| format!("unknown figure format '{f}' (svg or png)"))
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map(Formats)
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Fly a problem file (TOML, or the earlier rewrite's JSON) and report each phase.
@@ -40,6 +66,8 @@ enum Command {
         /// Print the result as JSON instead of a table.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        plot: PlotArgs,
     },
     /// Optimize (or target) a problem as its [optimize] section says.
     Solve {
@@ -56,6 +84,9 @@ enum Command {
         /// Write the optimal trajectory as CSV.
         #[arg(long)]
         csv: Option<PathBuf>,
+        /// Figures of the optimal trajectory and a convergence figure.
+        #[command(flatten)]
+        plot: PlotArgs,
     },
     /// Solve with several methods and compare them side by side.
     Compare {
@@ -63,6 +94,9 @@ enum Command {
         /// Comma-separated methods.
         #[arg(long, default_value = "sqp,pgm")]
         methods: String,
+        /// A convergence figure with one curve per method.
+        #[command(flatten)]
+        plot: PlotArgs,
     },
     /// Black-box server for outside optimizers: JSON lines {"x": [...]} on stdin,
     /// one answer line {"ok", "f", "c"} each on stdout.
@@ -107,6 +141,18 @@ enum Command {
         /// No progress bar and no summary.
         #[arg(long)]
         quiet: bool,
+        /// A figure of one output against an input (needs --out).
+        #[command(flatten)]
+        plot: PlotArgs,
+        /// Horizontal axis of the figure (default: the first input).
+        #[arg(long, value_name = "KEY")]
+        plot_x: Option<String>,
+        /// Vertical axis of the figure.
+        #[arg(long, value_name = "KEY", default_value = "objective")]
+        plot_y: String,
+        /// One curve per value of this input (default: the other input of two).
+        #[arg(long, value_name = "KEY")]
+        plot_group: Option<String>,
     },
     /// Join the JSON-lines outputs of batch shards into one file ordered by case.
     Merge {
@@ -118,6 +164,27 @@ enum Command {
         /// Also write the merged results as a CSV table.
         #[arg(long)]
         csv: Option<PathBuf>,
+    },
+    /// Draw figures: of a problem file's trajectory (simulated), or of a
+    /// batch output (JSON lines) against its inputs.
+    Plot {
+        /// Problem file (TOML or JSON) or batch output (.jsonl).
+        file: PathBuf,
+        /// Directory for the figures.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Figure formats, comma-separated (svg, png).
+        #[arg(long, default_value = "svg,png", value_parser = parse_formats, value_name = "svg,png")]
+        format: Formats,
+        /// Batch figure: horizontal axis (default: the first input).
+        #[arg(long, value_name = "KEY")]
+        x: Option<String>,
+        /// Batch figure: vertical axis.
+        #[arg(long, value_name = "KEY", default_value = "objective")]
+        y: String,
+        /// Batch figure: one curve per value of this input.
+        #[arg(long, value_name = "KEY")]
+        group: Option<String>,
     },
     /// List the state variables (keys with units) usable for steering, tables, events and constraints.
     Variables,
@@ -134,15 +201,32 @@ fn parse_method(s: &str) -> Result<Method, String> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Simulate { file, csv, json } => simulate(&file, csv.as_deref(), json),
+        Command::Simulate {
+            file,
+            csv,
+            json,
+            plot,
+        } => simulate(&file, csv.as_deref(), json, &plot),
         Command::Solve {
             file,
             method,
             json,
             write_solved,
             csv,
-        } => solve(&file, method, json, write_solved.as_deref(), csv.as_deref()),
-        Command::Compare { file, methods } => compare(&file, &methods),
+            plot,
+        } => solve(
+            &file,
+            method,
+            json,
+            write_solved.as_deref(),
+            csv.as_deref(),
+            &plot,
+        ),
+        Command::Compare {
+            file,
+            methods,
+            plot,
+        } => compare(&file, &methods, &plot),
         Command::Eval { file, describe } => eval_server(&file, describe),
         Command::Batch {
             file,
@@ -156,12 +240,22 @@ fn main() -> ExitCode {
             warm_start,
             shard,
             quiet,
+            plot,
+            plot_x,
+            plot_y,
+            plot_group,
         } => batch(
             &file,
             cases.as_deref(),
             &sweeps,
             method,
             warm_start,
+            BatchPlot {
+                args: plot,
+                x: plot_x,
+                y: plot_y,
+                group: plot_group,
+            },
             BatchOptions {
                 jobs,
                 shard,
@@ -172,6 +266,14 @@ fn main() -> ExitCode {
             },
         ),
         Command::Merge { inputs, out, csv } => merge(&inputs, &out, csv.as_deref()),
+        Command::Plot {
+            file,
+            out,
+            format,
+            x,
+            y,
+            group,
+        } => plot(&file, &out, &format.0, x.as_deref(), &y, group.as_deref()),
         Command::Variables => {
             let mut out = String::new();
             for v in Var::ALL {
@@ -209,11 +311,16 @@ fn write_csv(path: &Path, run: &post_opt::Run) -> Result<(), InputError> {
         })
 }
 
-fn simulate(file: &Path, csv: Option<&Path>, json: bool) -> Result<ExitCode, InputError> {
+fn simulate(
+    file: &Path,
+    csv: Option<&Path>,
+    json: bool,
+    plot: &PlotArgs,
+) -> Result<ExitCode, InputError> {
     let problem = Problem::from_path(file)?;
     let source = problem.source.clone();
     let run = match Simulator::new(problem).run(RunOptions {
-        record: csv.is_some(),
+        record: csv.is_some() || plot.plot.is_some(),
     }) {
         Ok(r) => r,
         Err(e) => {
@@ -223,6 +330,9 @@ fn simulate(file: &Path, csv: Option<&Path>, json: bool) -> Result<ExitCode, Inp
     };
     if let Some(path) = csv {
         write_csv(path, &run)?;
+    }
+    if let Some(dir) = &plot.plot {
+        plot_trajectory(file, &run, dir, &plot.plot_format.0)?;
     }
     if json {
         emit(&format!("{:#}\n", report::run_json(&source, &run)));
@@ -268,6 +378,7 @@ fn solve(
     json: bool,
     write_solved: Option<&Path>,
     csv: Option<&Path>,
+    plot: &PlotArgs,
 ) -> Result<ExitCode, InputError> {
     let nlp = load_nlp(file)?;
     let mut settings: Settings = nlp.settings.clone();
@@ -284,13 +395,29 @@ fn solve(
     print(format!("method: {}", settings.method.name()));
     print(report::optim::iteration_header());
     let start = Instant::now();
+    let mut history = vec![];
     let sol = optim::solve(&nlp, &settings, &mut |it| {
+        history.push(it.clone());
         print(report::optim::iteration_line(it))
     });
     let wall = start.elapsed().as_secs_f64();
-    let run = nlp.run_at(&sol.x, csv.is_some()).ok();
+    let run = nlp
+        .run_at(&sol.x, csv.is_some() || plot.plot.is_some())
+        .ok();
     if let (Some(path), Some(run)) = (csv, &run) {
         write_csv(path, run)?;
+    }
+    if let Some(dir) = &plot.plot {
+        if let Some(run) = &run {
+            plot_trajectory(file, run, dir, &plot.plot_format.0)?;
+        }
+        plot_convergence(
+            file,
+            &nlp,
+            &[(settings.method.name().to_string(), history)],
+            dir,
+            &plot.plot_format.0,
+        )?;
     }
     if let Some(path) = write_solved {
         let text = toml::to_string_pretty(&nlp.file_at(&sol.x)).map_err(|e| InputError::Io {
@@ -326,7 +453,7 @@ fn solve(
     })
 }
 
-fn compare(file: &Path, methods: &str) -> Result<ExitCode, InputError> {
+fn compare(file: &Path, methods: &str, plot: &PlotArgs) -> Result<ExitCode, InputError> {
     let nlp = load_nlp(file)?;
     let methods: Vec<Method> = methods
         .split(',')
@@ -341,12 +468,15 @@ fn compare(file: &Path, methods: &str) -> Result<ExitCode, InputError> {
         "method", "status", "objective", "max viol", "iter", "sims", "wall [s]"
     );
     let mut all = true;
+    let mut histories = vec![];
     for m in methods {
         let mut settings = nlp.settings.clone();
         settings.method = m;
         let start = Instant::now();
-        let sol = optim::solve(&nlp, &settings, &mut |_| {});
+        let mut history = vec![];
+        let sol = optim::solve(&nlp, &settings, &mut |it| history.push(it.clone()));
         let wall = start.elapsed().as_secs_f64();
+        histories.push((m.name().to_string(), history));
         all &= sol.status == optim::Status::Converged;
         out += &format!(
             "{:<6} {:<20} {:>16.6} {:>12.4e} {:>6} {:>6} {:>10.3}\n",
@@ -360,11 +490,22 @@ fn compare(file: &Path, methods: &str) -> Result<ExitCode, InputError> {
         );
     }
     emit(&out);
+    if let Some(dir) = &plot.plot {
+        plot_convergence(file, &nlp, &histories, dir, &plot.plot_format.0)?;
+    }
     Ok(if all {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(5)
     })
+}
+
+/// Figure options of `batch`.
+struct BatchPlot {
+    args: PlotArgs,
+    x: Option<String>,
+    y: String,
+    group: Option<String>,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -374,6 +515,7 @@ fn batch(
     sweeps: &[String],
     method: Option<Method>,
     warm_start: bool,
+    fig: BatchPlot,
     opts: BatchOptions,
 ) -> Result<ExitCode, InputError> {
     let usage = |message: &str| InputError::Missing {
@@ -385,6 +527,9 @@ fn batch(
     }
     if opts.resume && opts.out.is_none() {
         return Err(usage("--resume needs --out (the file to finish)"));
+    }
+    if fig.args.plot.is_some() && opts.out.is_none() {
+        return Err(usage("--plot needs --out (the figure is drawn from it)"));
     }
     let table = match (cases, sweeps.is_empty()) {
         (None, true) => {
@@ -424,10 +569,134 @@ fn batch(
             }
         );
     }
+    if let (Some(dir), Some(out)) = (&fig.args.plot, &opts.out) {
+        plot_batch(
+            out,
+            dir,
+            &fig.args.plot_format.0,
+            fig.x.as_deref(),
+            &fig.y,
+            fig.group.as_deref(),
+        )?;
+    }
     Ok(if s.converged == s.cases {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(5)
+    })
+}
+
+fn plot_error(e: plot::PlotError) -> InputError {
+    InputError::Io {
+        path: "plot".into(),
+        message: e.to_string(),
+    }
+}
+
+/// Names the written figures on stderr.
+fn wrote(paths: &[PathBuf]) {
+    for p in paths {
+        eprintln!("wrote {}", p.display());
+    }
+}
+
+fn stem(file: &Path) -> String {
+    file.file_stem().map_or_else(
+        || file.display().to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    )
+}
+
+fn plot_trajectory(
+    file: &Path,
+    run: &post_opt::Run,
+    dir: &Path,
+    formats: &[Format],
+) -> Result<(), InputError> {
+    let figs = plot::trajectory_figures(run, &stem(file)).map_err(plot_error)?;
+    wrote(&plot::write_all(&figs, dir, formats).map_err(plot_error)?);
+    Ok(())
+}
+
+fn plot_convergence(
+    file: &Path,
+    nlp: &SimNlp,
+    histories: &[(String, Vec<optim::Iteration>)],
+    dir: &Path,
+    formats: &[Format],
+) -> Result<(), InputError> {
+    let objective = nlp
+        .objective()
+        .map(|o| format!("{} {}", if o.maximize { "max" } else { "min" }, o.name));
+    let fig = plot::convergence_figure(
+        &format!("{}: convergence", stem(file)),
+        objective.as_deref(),
+        histories,
+    )
+    .map_err(plot_error)?;
+    wrote(&plot::write_all(&[("convergence".into(), fig)], dir, formats).map_err(plot_error)?);
+    Ok(())
+}
+
+fn plot_batch(
+    lines_file: &Path,
+    dir: &Path,
+    formats: &[Format],
+    x: Option<&str>,
+    y: &str,
+    group: Option<&str>,
+) -> Result<(), InputError> {
+    let (lines, _) = batch::read_lines(lines_file)?;
+    let first_input = lines
+        .iter()
+        .find_map(|l| l.value.get("inputs")?.as_object()?.keys().next().cloned());
+    let Some(x) = x.map(str::to_string).or(first_input) else {
+        return Err(InputError::Missing {
+            path: lines_file.display().to_string(),
+            message: "no case lines with inputs to plot".into(),
+        });
+    };
+    let fig = plot::batch_figure(
+        &format!("{}: {y} against {x}", stem(lines_file)),
+        &lines,
+        &x,
+        y,
+        group,
+    )
+    .map_err(plot_error)?;
+    let name = format!("batch_{}", y.replace(['.', '/', ' '], "_"));
+    wrote(&plot::write_all(&[(name, fig)], dir, formats).map_err(plot_error)?);
+    Ok(())
+}
+
+fn plot(
+    file: &Path,
+    out: &Path,
+    formats: &[Format],
+    x: Option<&str>,
+    y: &str,
+    group: Option<&str>,
+) -> Result<ExitCode, InputError> {
+    if file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("jsonl"))
+    {
+        plot_batch(file, out, formats, x, y, group)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    let problem = Problem::from_path(file)?;
+    let run = match Simulator::new(problem).run(RunOptions { record: true }) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("simulation failed: {e:#}");
+            return Ok(ExitCode::from(3));
+        }
+    };
+    plot_trajectory(file, &run, out, formats)?;
+    Ok(if run.status == RunStatus::Completed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(4)
     })
 }
 

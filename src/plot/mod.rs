@@ -1,0 +1,461 @@
+//! Figures: trajectories of a run against time (phase starts marked),
+//! altitude against downrange and the ground track; convergence of solves;
+//! one batch output against a swept input. Built as [`figure::Figure`] data,
+//! rendered to SVG and PNG by [`figure::render`].
+
+pub mod figure;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+
+use crate::batch::CaseLine;
+use crate::optim::Iteration;
+use crate::sim::Run;
+use crate::sim::vars::Var;
+pub use figure::{Figure, Format, Mark, Panel, Series, Style};
+
+/// Why a figure could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// Drawing or writing a file failed.
+    #[error("{path}: {message}")]
+    Render { path: String, message: String },
+    /// There is nothing to plot.
+    #[error("{0}")]
+    Empty(String),
+    /// A batch key that no line has.
+    #[error("no batch output '{key}'; known: {known}")]
+    Key { key: String, known: String },
+}
+
+/// Writes every figure to `dir` once per format, as `dir/NAME.EXT`; returns the paths.
+pub fn write_all(
+    figures: &[(String, Figure)],
+    dir: &Path,
+    formats: &[Format],
+) -> Result<Vec<PathBuf>, PlotError> {
+    std::fs::create_dir_all(dir).map_err(|e| PlotError::Render {
+        path: dir.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let mut out = vec![];
+    for (name, fig) in figures {
+        for f in formats {
+            let path = dir.join(format!("{name}.{}", f.extension()));
+            figure::render(fig, &path, *f)?;
+            out.push(path);
+        }
+    }
+    Ok(out)
+}
+
+/// The recorded values of `var` in display units times `scale`.
+fn column(run: &Run, var: Var, scale: f64) -> Vec<f64> {
+    let s = var.display_scale() * scale;
+    run.trajectory
+        .iter()
+        .map(|p| p.values[var.index()] * s)
+        .collect()
+}
+
+fn zip(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
+    x.iter().copied().zip(y.iter().copied()).collect()
+}
+
+/// Figures of a recorded run: `altitude`, `speed`, `flight_path_angle`,
+/// `dynamic_pressure`, `acceleration_throttle`, `attitude`, `mass` against
+/// time with phase starts marked; `altitude_downrange`; `ground_track`.
+pub fn trajectory_figures(run: &Run, title: &str) -> Result<Vec<(String, Figure)>, PlotError> {
+    if run.trajectory.len() < 2 {
+        return Err(PlotError::Empty(
+            "the run has no recorded trajectory (record it to plot)".into(),
+        ));
+    }
+    let t = column(run, Var::Time, 1.0);
+    let mut marks: Vec<Mark> = vec![];
+    let mut last = usize::MAX;
+    for (p, &ti) in run.trajectory.iter().zip(&t) {
+        if p.phase != last {
+            last = p.phase;
+            let label = run
+                .phases
+                .get(p.phase)
+                .map_or_else(|| format!("phase {}", p.phase + 1), |ph| ph.name.clone());
+            marks.push(Mark { x: ti, label });
+        }
+    }
+    let time_fig = |name: &str, what: &str, panels: Vec<Panel>| {
+        (
+            name.to_string(),
+            Figure {
+                title: format!("{title}: {what}"),
+                x_label: "time [s]".into(),
+                panels,
+                marks: marks.clone(),
+                points: vec![],
+            },
+        )
+    };
+    let panel = |y_label: &str, series: Vec<Series>| Panel {
+        y_label: y_label.into(),
+        series,
+        ..Panel::default()
+    };
+    let line =
+        |label: &str, var: Var, scale: f64| Series::line(label, zip(&t, &column(run, var, scale)));
+
+    let mut figs = vec![
+        time_fig(
+            "altitude",
+            "geodetic altitude",
+            vec![panel("altitude [km]", vec![line("", Var::Altitude, 1e-3)])],
+        ),
+        time_fig(
+            "speed",
+            "speed",
+            vec![panel(
+                "speed [m/s]",
+                vec![
+                    line("inertial", Var::VelocityInertialNorm, 1.0),
+                    line("planet-relative", Var::VelocityPlanetNorm, 1.0),
+                ],
+            )],
+        ),
+        time_fig(
+            "flight_path_angle",
+            "flight-path angle",
+            vec![panel(
+                "flight-path angle [deg]",
+                vec![
+                    line("inertial", Var::FlightPathInertial, 1.0),
+                    line("planet-relative", Var::FlightPathRelative, 1.0),
+                ],
+            )],
+        ),
+        time_fig(
+            "dynamic_pressure",
+            "dynamic pressure",
+            vec![panel(
+                "dynamic pressure [kPa]",
+                vec![line("", Var::DynamicPressure, 1e-3)],
+            )],
+        ),
+        time_fig(
+            "acceleration_throttle",
+            "sensed acceleration and throttle",
+            vec![
+                panel(
+                    "sensed acceleration [m/s²]",
+                    vec![line("", Var::SensedAcceleration, 1.0)],
+                ),
+                panel("throttle [-]", vec![line("", Var::Throttle, 1.0)]),
+            ],
+        ),
+        time_fig(
+            "attitude",
+            "pitch angle and angle of attack",
+            vec![
+                panel("pitch [deg]", vec![line("", Var::Pitch, 1.0)]),
+                panel("angle of attack [deg]", vec![line("", Var::AlphaDeg, 1.0)]),
+            ],
+        ),
+        time_fig(
+            "mass",
+            "mass",
+            vec![panel(
+                "mass [t]",
+                vec![
+                    line("vehicle", Var::Mass, 1e-3),
+                    line("propellant", Var::PropellantMass, 1e-3),
+                ],
+            )],
+        ),
+    ];
+
+    // Phase ends as labelled dots on the ground-referenced figures.
+    let ends = |x: Var, xs: f64, y: Var, ys: f64| -> Vec<(f64, f64, String)> {
+        run.phases
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                (
+                    p.end.display(x) * xs,
+                    p.end.display(y) * ys,
+                    format!(" {} {}", i + 1, p.name),
+                )
+            })
+            .collect()
+    };
+    let downrange = column(run, Var::Downrange, 1e-3);
+    figs.push((
+        "altitude_downrange".into(),
+        Figure {
+            title: format!("{title}: altitude against downrange"),
+            x_label: "downrange [km]".into(),
+            panels: vec![panel(
+                "altitude [km]",
+                vec![Series::line(
+                    "",
+                    zip(&downrange, &column(run, Var::Altitude, 1e-3)),
+                )],
+            )],
+            marks: vec![],
+            points: ends(Var::Downrange, 1e-3, Var::Altitude, 1e-3),
+        },
+    ));
+    let lon = column(run, Var::Longitude, 1.0);
+    let lat = column(run, Var::Latitude, 1.0);
+    let mut track = Vec::with_capacity(lon.len());
+    for (i, (&x, &y)) in lon.iter().zip(&lat).enumerate() {
+        if i > 0 && (x - lon[i - 1]).abs() > 180.0 {
+            track.push((f64::NAN, f64::NAN)); // wrapped past ±180°
+        }
+        track.push((x, y));
+    }
+    let mut points = vec![(lon[0], lat[0], " launch".to_string())];
+    points.extend(ends(Var::Longitude, 1.0, Var::Latitude, 1.0));
+    figs.push((
+        "ground_track".into(),
+        Figure {
+            title: format!("{title}: ground track"),
+            x_label: "longitude [deg]".into(),
+            panels: vec![panel(
+                "geodetic latitude [deg]",
+                vec![Series::line("", track)],
+            )],
+            marks: vec![],
+            points,
+        },
+    ));
+    Ok(figs)
+}
+
+/// Convergence of one or more solves (one curve per named history):
+/// objective, and largest constraint violation (in tolerances, log scale)
+/// and optimality (log scale), per iteration.
+pub fn convergence_figure(
+    title: &str,
+    objective_label: Option<&str>,
+    histories: &[(String, Vec<Iteration>)],
+) -> Result<Figure, PlotError> {
+    if histories.iter().all(|h| h.1.is_empty()) {
+        return Err(PlotError::Empty("no iterations to plot".into()));
+    }
+    let curve = |f: &dyn Fn(&Iteration) -> f64| -> Vec<Series> {
+        histories
+            .iter()
+            .map(|(name, its)| Series {
+                label: name.clone(),
+                points: its.iter().map(|i| (i.iteration as f64, f(i))).collect(),
+                style: Style::LinePoints,
+            })
+            .collect()
+    };
+    let mut panels = vec![];
+    if let Some(label) = objective_label {
+        panels.push(Panel {
+            y_label: label.into(),
+            series: curve(&|i| i.objective),
+            ..Panel::default()
+        });
+    }
+    panels.push(Panel {
+        y_label: "max violation [tolerances]".into(),
+        series: curve(&|i| i.max_violation),
+        log_y: true,
+        references: vec![(1.0, "tolerance".into())],
+    });
+    panels.push(Panel {
+        y_label: "optimality [scaled]".into(),
+        series: curve(&|i| i.optimality),
+        log_y: true,
+        references: vec![],
+    });
+    Ok(Figure {
+        title: title.into(),
+        x_label: "iteration".into(),
+        panels,
+        marks: vec![],
+        points: vec![],
+    })
+}
+
+/// A number in a batch line: an input path (`inputs.PATH` or `PATH`), a
+/// top-level count (`objective`, `iterations`, `simulations`,
+/// `max_constraint_violation`, `wall_time_s`), an end-state key (`final.KEY`
+/// or `KEY`), or a variable's final value (its path).
+pub fn batch_value(line: &Value, key: &str) -> Option<f64> {
+    let key_in = |obj: &str, k: &str| line.get(obj).and_then(|o| o.get(k)).and_then(Value::as_f64);
+    if let Some(k) = key.strip_prefix("inputs.") {
+        return key_in("inputs", k);
+    }
+    if let Some(k) = key.strip_prefix("final.") {
+        return key_in("final", k);
+    }
+    key_in("inputs", key)
+        .or_else(|| line.get(key).and_then(Value::as_f64))
+        .or_else(|| key_in("final", key))
+        .or_else(|| {
+            line.get("variables")?
+                .as_array()?
+                .iter()
+                .find(|v| v.get("name").and_then(Value::as_str) == Some(key))?
+                .get("final")?
+                .as_f64()
+        })
+}
+
+/// The keys a batch figure can use, for error messages.
+fn batch_keys(lines: &[CaseLine]) -> String {
+    let mut keys: Vec<String> = vec![];
+    if let Some(l) = lines.iter().find(|l| l.value.get("final").is_some()) {
+        let v = &l.value;
+        if let Some(m) = v.get("inputs").and_then(Value::as_object) {
+            keys.extend(m.keys().cloned());
+        }
+        keys.extend(
+            [
+                "objective",
+                "iterations",
+                "simulations",
+                "max_constraint_violation",
+                "wall_time_s",
+            ]
+            .map(String::from),
+        );
+        if let Some(vars) = v.get("variables").and_then(Value::as_array) {
+            keys.extend(
+                vars.iter()
+                    .filter_map(|x| x.get("name").and_then(Value::as_str).map(String::from)),
+            );
+        }
+        keys.push("final.<state variable>".into());
+    }
+    keys.join(", ")
+}
+
+/// One batch output `y` against an input `x`, one curve per value of
+/// `group` (default: the other input when there are exactly two); cases
+/// that did not converge are crosses.
+pub fn batch_figure(
+    title: &str,
+    lines: &[CaseLine],
+    x: &str,
+    y: &str,
+    group: Option<&str>,
+) -> Result<Figure, PlotError> {
+    for key in [Some(x), Some(y), group].into_iter().flatten() {
+        if !lines.iter().any(|l| batch_value(&l.value, key).is_some()) {
+            return Err(PlotError::Key {
+                key: key.into(),
+                known: batch_keys(lines),
+            });
+        }
+    }
+    let default_group;
+    let group = match group {
+        Some(g) => Some(g),
+        None => {
+            let inputs: Vec<String> = lines
+                .first()
+                .and_then(|l| {
+                    l.value
+                        .get("inputs")?
+                        .as_object()
+                        .map(|m| m.keys().cloned().collect())
+                })
+                .unwrap_or_default();
+            let x_name = x.strip_prefix("inputs.").unwrap_or(x);
+            default_group = inputs.into_iter().find(|k| k != x_name);
+            let two = lines
+                .first()
+                .and_then(|l| l.value.get("inputs")?.as_object().map(|m| m.len() == 2))
+                .unwrap_or(false);
+            if two { default_group.as_deref() } else { None }
+        }
+    };
+    // Curves keyed by the group value's bits (ordered by value below).
+    let mut curves: BTreeMap<i64, (f64, Vec<(f64, f64)>)> = BTreeMap::new();
+    let mut failed = vec![];
+    for l in lines {
+        let (Some(xv), Some(yv)) = (batch_value(&l.value, x), batch_value(&l.value, y)) else {
+            continue;
+        };
+        if l.status != "converged" {
+            failed.push((xv, yv));
+            continue;
+        }
+        let g = group
+            .and_then(|g| batch_value(&l.value, g))
+            .unwrap_or(f64::NAN);
+        // Total order on f64 keys that sorts numerically.
+        let bits = g.to_bits() as i64;
+        let key = bits ^ (((bits >> 63) as u64) >> 1) as i64;
+        curves.entry(key).or_insert((g, vec![])).1.push((xv, yv));
+    }
+    let mut series: Vec<Series> = curves
+        .into_values()
+        .map(|(g, mut pts)| {
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            Series {
+                label: match group {
+                    Some(name) if g.is_finite() => format!("{name} = {}", short(g)),
+                    _ => String::new(),
+                },
+                points: pts,
+                style: Style::LinePoints,
+            }
+        })
+        .collect();
+    if !failed.is_empty() {
+        series.push(Series {
+            label: "not converged".into(),
+            points: failed,
+            style: Style::Crosses,
+        });
+    }
+    if series.iter().all(|s| s.points.is_empty()) {
+        return Err(PlotError::Empty(format!(
+            "no case has both '{x}' and '{y}'"
+        )));
+    }
+    Ok(Figure {
+        title: title.into(),
+        x_label: x.into(),
+        panels: vec![Panel {
+            y_label: y.into(),
+            series,
+            ..Panel::default()
+        }],
+        marks: vec![],
+        points: vec![],
+    })
+}
+
+/// A compact label for a group value.
+fn short(v: f64) -> String {
+    let s = format!("{v:.4}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn batch_values_are_found_where_lines_keep_them() {
+        let l = json!({"inputs": {"launch.azimuth_deg": 90.0}, "objective": 7.0,
+            "final": {"altitude_m": 5.0},
+            "variables": [{"name": "phase.a.steering.pitch.c1", "initial": 1.0, "final": 2.0}]});
+        assert_eq!(batch_value(&l, "launch.azimuth_deg"), Some(90.0));
+        assert_eq!(batch_value(&l, "inputs.launch.azimuth_deg"), Some(90.0));
+        assert_eq!(batch_value(&l, "objective"), Some(7.0));
+        assert_eq!(batch_value(&l, "final.altitude_m"), Some(5.0));
+        assert_eq!(batch_value(&l, "altitude_m"), Some(5.0));
+        assert_eq!(batch_value(&l, "phase.a.steering.pitch.c1"), Some(2.0));
+        assert_eq!(batch_value(&l, "nothing"), None);
+    }
+}
