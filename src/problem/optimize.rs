@@ -766,11 +766,14 @@ impl SimNlp {
         build::build(&self.name, "", &self.file_at(x))
     }
 
-    /// Flies the problem at `x`.
+    /// Flies the problem at `x`, recording the trajectory when asked or when
+    /// a path constraint needs it (so reports of the run can evaluate them).
     pub fn run_at(&self, x: &[f64], record: bool) -> Result<Run, EvalError> {
         let problem = self.problem_at(x).map_err(|e| EvalError(e.to_string()))?;
         Simulator::new(problem)
-            .run(RunOptions { record })
+            .run(RunOptions {
+                record: record || self.record,
+            })
             .map_err(|e| EvalError(e.to_string()))
     }
 
