@@ -1,6 +1,6 @@
 //! Path constraints: the largest dynamic pressure over the flight of the
 //! guide's two-stage example, active at the optimum under both methods, and
-//! evaluated (not −∞) in the reported run.
+//! evaluated (not −∞, refined between steps) in the reported run.
 
 mod common;
 
@@ -48,7 +48,13 @@ fn max_dynamic_pressure_holds_and_binds_under_both_methods() {
             method.name(),
             sol.message
         );
-        let q = max_q(&capped, &sol.x);
+        // The run the reports use evaluates the path constraint too: the
+        // peak refined between steps, at or a little above the sampled one.
+        let run = capped.run_at(&sol.x, false).unwrap();
+        let (_, values) = capped.outputs(&run).unwrap();
+        let q = values[2];
+        let q_sampled = max_q(&capped, &sol.x);
+        assert!(q >= q_sampled && q - q_sampled < 50.0, "{q} vs {q_sampled}");
         // Within the 100 Pa tolerance, and binding (it costs speed).
         assert!((q - 50_000.0).abs() <= 100.0, "{}: {q}", method.name());
         assert!(
@@ -56,10 +62,6 @@ fn max_dynamic_pressure_holds_and_binds_under_both_methods() {
             "{} vs {v_free}",
             sol.objective
         );
-        // The run the reports use evaluates the path constraint too.
-        let run = capped.run_at(&sol.x, false).unwrap();
-        let (_, values) = capped.outputs(&run).unwrap();
-        assert!((values[2] - q).abs() < 1e-6, "{values:?} vs {q}");
         assert_eq!(
             capped.constraints()[2].name,
             "dynamic_pressure_pa over flight <= 50000"
