@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! post-opt: a re-implementation of NASA's POST (Program to Optimize Simulated
 //! Trajectories). A multi-phase 3-DoF point-mass launch-vehicle simulator
 //! ([`sim`]) over physical models ([`models`]), driven by problem files

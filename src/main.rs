@@ -275,14 +275,24 @@ fn main() -> ExitCode {
             group,
         } => plot(&file, &out, &format.0, x.as_deref(), &y, group.as_deref()),
         Command::Variables => {
-            let mut out = String::new();
+            let mut out = format!(
+                "{:<34} {:<7} {:<26} {}\n",
+                "key", "unit", "usable in", "meaning"
+            );
+            out += "(every variable can also be an objective, a constraint, a CSV column and a batch key)\n";
             for v in Var::ALL {
                 let usable = match v.level() {
                     Level::State => "steering, tables, events",
                     Level::Attitude => "tables, events",
                     Level::Force => "events",
                 };
-                out += &format!("{:<34} {:<26} {}\n", v.key(), usable, v.description());
+                out += &format!(
+                    "{:<34} {:<7} {:<26} {}\n",
+                    v.key(),
+                    v.unit(),
+                    usable,
+                    v.description()
+                );
             }
             emit(&out);
             Ok(ExitCode::SUCCESS)

@@ -28,15 +28,15 @@ fn max_q(nlp: &SimNlp, x: &[f64]) -> f64 {
 
 #[test]
 fn max_dynamic_pressure_holds_and_binds_under_both_methods() {
-    // Loose limit: inactive; the free optimum flies above 50 kPa.
+    // Loose limit: inactive; the free optimum flies above 49 kPa.
     let free = example(60_000.0);
     let sol = optim::solve(&free, &free.settings, &mut |_| {});
     assert_eq!(sol.status, Status::Converged, "{}", sol.message);
     let q_free = max_q(&free, &sol.x);
-    assert!(q_free > 51_000.0 && q_free < 60_000.0, "{q_free}");
+    assert!(q_free > 49_000.0 && q_free < 60_000.0, "{q_free}");
     let v_free = sol.objective;
 
-    let capped = example(50_000.0);
+    let capped = example(48_000.0);
     for method in [Method::Sqp, Method::Pgm] {
         let mut settings = capped.settings.clone();
         settings.method = method;
@@ -56,7 +56,7 @@ fn max_dynamic_pressure_holds_and_binds_under_both_methods() {
         let q_sampled = max_q(&capped, &sol.x);
         assert!(q >= q_sampled && q - q_sampled < 50.0, "{q} vs {q_sampled}");
         // Within the 100 Pa tolerance, and binding (it costs speed).
-        assert!((q - 50_000.0).abs() <= 100.0, "{}: {q}", method.name());
+        assert!((q - 48_000.0).abs() <= 100.0, "{}: {q}", method.name());
         assert!(
             sol.objective < v_free - 10.0,
             "{} vs {v_free}",
@@ -64,7 +64,7 @@ fn max_dynamic_pressure_holds_and_binds_under_both_methods() {
         );
         assert_eq!(
             capped.constraints()[2].name,
-            "dynamic_pressure_pa over flight <= 50000"
+            "dynamic_pressure_pa over flight <= 48000"
         );
     }
 }

@@ -11,7 +11,9 @@ use crate::problem::error::{InputError, Location};
 pub struct Cases {
     /// Where the cases come from (the CSV file, `--sweep`), for errors.
     pub source: String,
+    /// Problem paths, one per column.
     pub columns: Vec<String>,
+    /// One row of values per case, in column order.
     pub rows: Vec<Vec<f64>>,
 }
 
@@ -298,7 +300,9 @@ fn parse_sweep(spec: &str) -> Result<(String, Vec<f64>), InputError> {
 /// `--shard K/N`: case `i` belongs to shard `i mod N + 1`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Shard {
+    /// Slice number K, 1-based.
     pub index: usize,
+    /// Number of slices N.
     pub count: usize,
 }
 

@@ -13,12 +13,17 @@ use crate::problem::error::{InputError, Location};
 /// One case's result line, parsed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CaseLine {
+    /// Case number (0-based, in the order of the cases).
     pub case: usize,
+    /// Fingerprint of the batch the line belongs to.
     pub batch: String,
+    /// Number of cases in the whole batch.
     pub total_cases: usize,
+    /// Solve status (`converged`, `max_iterations`, `invalid_case`, ...).
     pub status: String,
     /// The line as written (no newline).
     pub text: String,
+    /// The line parsed.
     pub value: Value,
 }
 

@@ -54,6 +54,7 @@ pub struct Batch {
 pub struct BatchOptions {
     /// Threads (default: all cores).
     pub jobs: Option<usize>,
+    /// Solve only this slice of the cases.
     pub shard: Option<Shard>,
     /// Keep the results already in `out` and solve only the missing cases.
     pub resume: bool,
@@ -68,13 +69,17 @@ pub struct BatchOptions {
 /// Counts of a finished batch (over the selected cases, resumed ones included).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Summary {
+    /// Cases selected (after sharding).
     pub cases: usize,
+    /// Cases that converged.
     pub converged: usize,
+    /// Cases that did not converge or failed.
     pub not_converged: usize,
     /// Cases found already done in the output (`--resume`).
     pub resumed: usize,
     /// Iterations of the cases solved now.
     pub iterations: usize,
+    /// Wall-clock time of the run.
     pub wall_time_s: f64,
 }
 

@@ -3,7 +3,7 @@
 
 use crate::sim::vars::Var;
 
-/// Index `i` and weight `w` so that x ≈ xs[i] + w (xs[i+1] − xs[i]), clamped to
+/// Index `i` and weight `w` so that x ≈ `xs[i] + w (xs[i+1] − xs[i])`, clamped to
 /// the table (w ∈ [0, 1]). `xs` is strictly increasing; a single point gives (0, 0).
 #[inline]
 pub fn bracket(xs: &[f64], x: f64) -> (usize, f64) {
@@ -21,7 +21,7 @@ pub fn bracket(xs: &[f64], x: f64) -> (usize, f64) {
 }
 
 /// Segment of `x` among breakpoints `xs`: 0 below the first, `xs.len()` at or
-/// above the last, k when xs[k−1] ≤ x < xs[k]. Segments 0 and `len` are the
+/// above the last, k when `xs[k−1] ≤ x < xs[k]`. Segments 0 and `len` are the
 /// clamped (constant) ends.
 #[inline]
 pub fn segment(xs: &[f64], x: f64) -> usize {
@@ -46,14 +46,18 @@ fn in_segment(xs: &[f64], seg: usize, x: f64) -> (usize, f64) {
 /// One table axis: the state variable it is indexed by and its breakpoints (SI).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Axis {
+    /// The state variable along this axis.
     pub var: Var,
+    /// Increasing breakpoints in the variable's key unit.
     pub breakpoints: Vec<f64>,
 }
 
 /// A coefficient table; `data` is row-major over the axes (first axis slowest).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Table {
+    /// One to three axes.
     pub axes: Vec<Axis>,
+    /// Values, row-major (last axis fastest).
     pub data: Vec<f64>,
 }
 
@@ -121,9 +125,23 @@ impl Table {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Coefficients {
     /// Drag, lift and side force (wind axes), rotated to body axes by α.
-    LiftDrag { cd: Table, cl: Table, cy: Table },
+    LiftDrag {
+        /// Drag coefficient.
+        cd: Table,
+        /// Lift coefficient.
+        cl: Table,
+        /// Side-force coefficient.
+        cy: Table,
+    },
     /// Axial, normal and side force directly in body axes.
-    AxialNormal { ca: Table, cn: Table, cy: Table },
+    AxialNormal {
+        /// Axial-force coefficient.
+        ca: Table,
+        /// Normal-force coefficient.
+        cn: Table,
+        /// Side-force coefficient.
+        cy: Table,
+    },
 }
 
 impl Coefficients {

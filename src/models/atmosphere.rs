@@ -16,9 +16,13 @@ pub const GAMMA_AIR: f64 = 1.4;
 /// Atmospheric state at a point.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct AtmState {
+    /// Temperature.
     pub temperature_k: f64,
+    /// Static pressure.
     pub pressure_pa: f64,
+    /// Density.
     pub density_kgpm3: f64,
+    /// Speed of sound.
     pub speed_of_sound_mps: f64,
 }
 
@@ -202,9 +206,13 @@ fn upper_layer(l: &Layer, r0: f64, z: f64) -> (f64, f64) {
 /// geometric altitude, clamped at the ends.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AtmTable {
+    /// Geometric altitudes, increasing.
     pub altitude_m: Vec<f64>,
+    /// Temperature at each altitude.
     pub temperature_k: Vec<f64>,
+    /// Natural log of the pressure (Pa), interpolated linearly.
     pub ln_pressure: Vec<f64>,
+    /// Natural log of the density (kg/m³), interpolated linearly.
     pub ln_density: Vec<f64>,
 }
 
@@ -235,7 +243,9 @@ impl AtmTable {
 pub enum Atmosphere {
     /// Vacuum: no pressure, no density, no aerodynamic force.
     None,
+    /// The 1962 U.S. Standard Atmosphere.
     Us1962(Us1962),
+    /// A user table against altitude.
     Table(AtmTable),
 }
 

@@ -9,19 +9,30 @@ pub enum Gravity {
     /// Point mass plus the zonal harmonics J2, J3, J4 (zero terms cost nothing).
     Zonal,
     /// Uniform magnitude toward the planet centre (analytic checks only).
-    Uniform { g_mps2: f64 },
+    Uniform {
+        /// Acceleration, towards the planet centre.
+        g_mps2: f64,
+    },
 }
 
 /// Immutable planet description, SI units.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Planet {
+    /// Equatorial radius.
     pub equatorial_radius_m: f64,
+    /// Polar radius (equal to the equatorial one for a sphere).
     pub polar_radius_m: f64,
+    /// Gravitational parameter.
     pub mu_m3ps2: f64,
+    /// Zonal harmonic J2.
     pub j2: f64,
+    /// Zonal harmonic J3.
     pub j3: f64,
+    /// Zonal harmonic J4.
     pub j4: f64,
+    /// Rotation rate about the polar axis.
     pub rotation_rate_radps: f64,
+    /// The gravity model.
     pub gravity: Gravity,
 }
 

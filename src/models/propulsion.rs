@@ -9,10 +9,15 @@ use super::atmosphere::G0_MPS2;
 /// One engine, fixed in the body frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Engine {
+    /// Vacuum thrust at full throttle.
     pub thrust_vac_n: f64,
+    /// Vacuum specific impulse.
     pub isp_vac_s: f64,
+    /// Nozzle exit area (thrust loses exit area × ambient pressure).
     pub exit_area_m2: f64,
+    /// Pitch incidence of the thrust line in the body frame.
     pub incidence_pitch_rad: f64,
+    /// Yaw incidence of the thrust line in the body frame.
     pub incidence_yaw_rad: f64,
 }
 
@@ -33,11 +38,17 @@ impl Engine {
 /// A vehicle configuration (one stage stack): masses, reference area, engines, aerodynamics.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Vehicle {
+    /// Name the phases refer to.
     pub name: String,
+    /// Everything but the propellant (payload included).
     pub structure_mass_kg: f64,
+    /// Propellant loaded when the vehicle is switched to.
     pub propellant_mass_kg: f64,
+    /// Reference area of the aerodynamic coefficients.
     pub reference_area_m2: f64,
+    /// Engines, all burning together.
     pub engines: Vec<Engine>,
+    /// Aerodynamic coefficients.
     pub aero: Coefficients,
 }
 
@@ -54,8 +65,11 @@ pub struct PropulsionSet {
 /// Thrust at one instant.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ThrustState {
+    /// Throttle setting used (after the autothrottle).
     pub throttle: f64,
+    /// Thrust in body axes.
     pub thrust_body_n: Vector3<f64>,
+    /// Propellant mass flow (positive when burning).
     pub mass_flow_kgps: f64,
 }
 

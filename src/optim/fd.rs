@@ -11,15 +11,20 @@ use super::nlp::{Eval, EvalError, Scaled};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FdKind {
+    /// f(x + h) − f(x): n evaluations.
     Forward,
+    /// f(x + h) − f(x − h): 2n evaluations, second-order accurate.
     Central,
 }
 
 /// Gradient of f̂ and Jacobian of ĉ (rows = constraints) in scaled variables.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sensitivities {
+    /// Gradient of the objective.
     pub grad: Vec<f64>,
+    /// Jacobian of the constraints, one row per constraint.
     pub jac: Vec<Vec<f64>>,
+    /// Evaluations used.
     pub evaluations: usize,
 }
 

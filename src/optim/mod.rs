@@ -35,12 +35,15 @@ impl Method {
 /// Solver settings (flat, with defaults).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
+    /// SQP or PGM.
     pub method: Method,
+    /// Iteration limit.
     pub max_iterations: usize,
     /// First-order optimality (scaled KKT residual) for convergence.
     pub optimality_tolerance: f64,
     /// Finite-difference kind and step (scaled variables; default 1e-6 forward, 1e-4 central).
     pub fd: FdKind,
+    /// Scaled finite-difference step (default per kind).
     pub fd_step: Option<f64>,
     /// Largest step of a scaled variable in one iteration (trust radius / PGM cap).
     pub max_step: f64,
@@ -91,7 +94,9 @@ impl Settings {
 /// How a solve ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Status {
+    /// Constraints met and first-order optimality within tolerance.
     Converged,
+    /// The iteration limit was reached first.
     MaxIterations,
     /// The constraints could not be met (a stationary point of the violation).
     Infeasible,
@@ -117,6 +122,7 @@ impl Status {
 /// One line of the iteration log.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Iteration {
+    /// Iteration number (0 = the start).
     pub iteration: usize,
     /// Objective in the user's sense and units (0 when targeting).
     pub objective: f64,
@@ -126,22 +132,30 @@ pub struct Iteration {
     pub optimality: f64,
     /// Largest scaled change of a variable in the step just taken.
     pub step: f64,
+    /// Simulations (evaluations) so far.
     pub evaluations: usize,
 }
 
 /// Result of a solve: the best point found and how the solve ended.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Solution {
+    /// How the solve ended.
     pub status: Status,
+    /// Why, in words.
     pub message: String,
+    /// The best point found, in the problem's variables.
     pub x: Vec<f64>,
     /// Objective in the user's sense (0 when targeting).
     pub objective: f64,
     /// Raw constraint values at `x` (eq: value − target; ineq: ≤ 0 form).
     pub c: Vec<f64>,
+    /// Largest constraint violation there, in tolerances.
     pub max_violation: f64,
+    /// Iterations taken.
     pub iterations: usize,
+    /// Evaluations (simulations) used.
     pub evaluations: usize,
+    /// One record per iteration.
     pub history: Vec<Iteration>,
 }
 

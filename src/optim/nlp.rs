@@ -4,9 +4,13 @@
 /// One independent variable.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VarInfo {
+    /// Name (the problem path).
     pub name: String,
+    /// Starting value.
     pub initial: f64,
+    /// Lower bound (−∞ if none).
     pub lower: f64,
+    /// Upper bound (+∞ if none).
     pub upper: f64,
     /// Typical size: variables are scaled by it, finite-difference steps are relative to it.
     pub typical: f64,
@@ -15,7 +19,9 @@ pub struct VarInfo {
 /// Constraint kinds; inequalities are in `c ≤ 0` form.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ConKind {
+    /// Equality: c(x) = 0.
     Eq,
+    /// Inequality: c(x) ≤ 0.
     Ineq,
 }
 
@@ -32,7 +38,9 @@ impl ConKind {
 /// One constraint: `c = 0` or `c ≤ 0`, satisfied when |c| (or c) ≤ `scale`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ConInfo {
+    /// Name for reports.
     pub name: String,
+    /// Equality or inequality.
     pub kind: ConKind,
     /// Tolerance; constraints are scaled by it.
     pub scale: f64,
@@ -41,6 +49,7 @@ pub struct ConInfo {
 /// Objective description; `None` in [`Nlp::objective`] means pure targeting.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjInfo {
+    /// Name for reports.
     pub name: String,
     /// True when the user maximizes (f is then the negated value).
     pub maximize: bool,
@@ -51,7 +60,9 @@ pub struct ObjInfo {
 /// Result of one evaluation: `f` in minimization form (0 when targeting).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Eval {
+    /// Objective, to be minimized (negated for maximization).
     pub f: f64,
+    /// Constraint values: c = 0 for equalities, c ≤ 0 for inequalities.
     pub c: Vec<f64>,
 }
 
@@ -62,8 +73,11 @@ pub struct EvalError(pub String);
 
 /// A nonlinear program over a black-box function.
 pub trait Nlp: Sync {
+    /// The independent variables.
     fn variables(&self) -> &[VarInfo];
+    /// The constraints, in the order of `Eval::c`.
     fn constraints(&self) -> &[ConInfo];
+    /// The objective; `None` for targeting.
     fn objective(&self) -> Option<&ObjInfo>;
     /// Evaluates at `x` (unscaled). Must not panic.
     fn eval(&self, x: &[f64]) -> Result<Eval, EvalError>;

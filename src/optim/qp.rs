@@ -9,19 +9,28 @@ use clarabel::solver::{
 /// A dense QP.
 #[derive(Clone, Debug, Default)]
 pub struct Qp {
+    /// Hessian P (n × n, symmetric positive semidefinite).
     pub p: Vec<Vec<f64>>,
+    /// Linear term q.
     pub q: Vec<f64>,
+    /// Equality rows: a_eq x = b_eq.
     pub a_eq: Vec<Vec<f64>>,
+    /// Equality right-hand sides.
     pub b_eq: Vec<f64>,
+    /// Inequality rows: a_in x ≤ b_in.
     pub a_in: Vec<Vec<f64>>,
+    /// Inequality right-hand sides.
     pub b_in: Vec<f64>,
 }
 
 /// Primal solution and multipliers (≥ 0 for inequalities), KKT: Pz + q + A_eqᵀy + A_inᵀw = 0.
 #[derive(Clone, Debug)]
 pub struct QpSolution {
+    /// The minimizer.
     pub z: Vec<f64>,
+    /// Multipliers of the equalities.
     pub y_eq: Vec<f64>,
+    /// Multipliers of the inequalities (≥ 0).
     pub w_in: Vec<f64>,
 }
 

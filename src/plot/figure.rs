@@ -18,6 +18,7 @@ const FAMILY: &str = "sans-serif";
 /// How a series is drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Style {
+    /// A line through the points.
     Line,
     /// Line through the points, each point a dot.
     LinePoints,
@@ -28,12 +29,16 @@ pub enum Style {
 /// One named curve. Points with a non-finite coordinate break the line.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Series {
+    /// Legend text (empty: no legend entry).
     pub label: String,
+    /// (x, y) points in plotting order.
     pub points: Vec<(f64, f64)>,
+    /// How to draw it.
     pub style: Style,
 }
 
 impl Series {
+    /// A plain line series.
     pub fn line(label: impl Into<String>, points: Vec<(f64, f64)>) -> Series {
         Series {
             label: label.into(),
@@ -46,7 +51,9 @@ impl Series {
 /// One chart of a figure; the panels of a figure share its x axis.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Panel {
+    /// The y-axis label, with its unit.
     pub y_label: String,
+    /// Curves of this panel.
     pub series: Vec<Series>,
     /// Logarithmic y axis (non-positive values are dropped).
     pub log_y: bool,
@@ -57,15 +64,20 @@ pub struct Panel {
 /// A vertical line at `x` labelled `label` (a phase start, say).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mark {
+    /// Where, on the x axis.
     pub x: f64,
+    /// Its label.
     pub label: String,
 }
 
 /// A figure: a title, an x axis, stacked panels.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Figure {
+    /// Title above the panels.
     pub title: String,
+    /// The x-axis label, with its unit.
     pub x_label: String,
+    /// Panels from top to bottom.
     pub panels: Vec<Panel>,
     /// Vertical marks drawn in every panel, labelled in the first.
     pub marks: Vec<Mark>,
@@ -76,7 +88,9 @@ pub struct Figure {
 /// Output format, from a file's extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
+    /// Scalable vector graphics.
     Svg,
+    /// Bitmap (PNG), text drawn with the embedded font.
     Png,
 }
 
@@ -89,6 +103,7 @@ impl Format {
             _ => None,
         }
     }
+    /// The file extension (`svg` or `png`).
     pub fn extension(self) -> &'static str {
         match self {
             Format::Svg => "svg",
@@ -278,6 +293,10 @@ where
         mesh.draw().map_err(e)?;
 
         let mark_style = RGBColor(150, 150, 150).stroke_width(1);
+        // Labels closer than a line height to the previous one are left out
+        // (the line is still drawn): short phases would overprint.
+        let px_per_x = f64::from(WIDTH - legend_w - 130) / (x1 - x0);
+        let mut last_label_px = f64::NEG_INFINITY;
         for (i, m) in fig.marks.iter().enumerate() {
             if i > 0 || m.x > x0 + 1e-9 * (x1 - x0) {
                 chart
@@ -289,13 +308,15 @@ where
                     ))
                     .map_err(e)?;
             }
-            if k == 0 {
+            let px = (m.x - x0) * px_per_x;
+            if k == 0 && px - last_label_px >= 18.0 {
+                last_label_px = px;
                 let font = (FAMILY, 14)
                     .into_font()
                     .transform(FontTransform::Rotate90)
                     .color(&RGBColor(70, 70, 70));
                 // Rotated text lies left of its anchor: shift by a line height.
-                let dx = 18.0 / f64::from(WIDTH - legend_w - 130) * (x1 - x0);
+                let dx = 18.0 / px_per_x;
                 chart
                     .draw_series(std::iter::once(Text::new(
                         m.label.clone(),

@@ -21,13 +21,23 @@ pub use figure::{Figure, Format, Mark, Panel, Series, Style};
 pub enum PlotError {
     /// Drawing or writing a file failed.
     #[error("{path}: {message}")]
-    Render { path: String, message: String },
+    Render {
+        /// The file.
+        path: String,
+        /// What failed.
+        message: String,
+    },
     /// There is nothing to plot.
     #[error("{0}")]
     Empty(String),
     /// A batch key that no line has.
     #[error("no batch output '{key}'; known: {known}")]
-    Key { key: String, known: String },
+    Key {
+        /// The key asked for.
+        key: String,
+        /// The keys there are.
+        known: String,
+    },
 }
 
 /// Writes every figure to `dir` once per format, as `dir/NAME.EXT`; returns the paths.

@@ -8,23 +8,40 @@ use std::fmt;
 pub enum InputError {
     /// The file could not be read.
     #[error("{path}: {message}")]
-    Io { path: String, message: String },
+    Io {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
     /// A section the command needs is absent.
     #[error("{path}: {message}")]
-    Missing { path: String, message: String },
+    Missing {
+        /// The file.
+        path: String,
+        /// What is missing.
+        message: String,
+    },
     /// The file is not valid TOML/JSON or does not match the schema.
     #[error("{path}:{at}: {message}")]
     Syntax {
+        /// The file.
         path: String,
+        /// Where in it.
         at: Location,
+        /// What is wrong.
         message: String,
     },
     /// A value is out of range or refers to something that does not exist.
     #[error("{path}:{at}: {key}: {message}")]
     Invalid {
+        /// The file.
         path: String,
+        /// Where in it.
         at: Location,
+        /// The key path, e.g. `phase[2].steering.pitch.variable`.
         key: String,
+        /// What is wrong.
         message: String,
     },
 }
@@ -32,7 +49,9 @@ pub enum InputError {
 /// Line and column (1-based), when known.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Location {
+    /// Line, 1-based (0 = unknown).
     pub line: usize,
+    /// Column, 1-based.
     pub column: usize,
 }
 
@@ -60,7 +79,9 @@ impl Location {
 /// One step of a key path.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Seg {
+    /// A table key.
     Key(String),
+    /// An array index.
     Index(usize),
 }
 

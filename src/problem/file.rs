@@ -9,13 +9,18 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProblemFile {
+    /// `[planet]`.
     #[serde(default)]
     pub planet: PlanetFile,
+    /// `[atmosphere]`.
     #[serde(default)]
     pub atmosphere: AtmosphereFile,
+    /// `[launch]`.
     pub launch: LaunchFile,
+    /// `[[vehicle]]` entries.
     #[serde(rename = "vehicle")]
     pub vehicles: Vec<VehicleFile>,
+    /// `[[phase]]` entries, in flight order.
     #[serde(rename = "phase")]
     pub phases: Vec<PhaseFile>,
     /// Optimization setup, read by the optimizer (not by `simulate`).
@@ -30,8 +35,10 @@ pub enum PlanetModel {
     #[default]
     #[serde(rename = "spherical")]
     Spherical,
+    /// Fischer 1960 ellipsoid with J2.
     #[serde(rename = "fisher_1960")]
     Fisher1960,
+    /// Smithsonian ellipsoid with J2–J4.
     #[serde(rename = "smithsonian")]
     Smithsonian,
     /// Everything given explicitly.
@@ -54,19 +61,29 @@ pub enum GravityModel {
 #[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlanetFile {
+    /// Preset the other keys override.
     #[serde(default)]
     pub model: PlanetModel,
     /// Sets both radii (a sphere).
     pub radius_m: Option<f64>,
+    /// Equatorial radius.
     pub equatorial_radius_m: Option<f64>,
+    /// Polar radius.
     pub polar_radius_m: Option<f64>,
+    /// Gravitational parameter.
     pub mu_m3ps2: Option<f64>,
+    /// Zonal harmonic J2.
     pub j2: Option<f64>,
+    /// Zonal harmonic J3.
     pub j3: Option<f64>,
+    /// Zonal harmonic J4.
     pub j4: Option<f64>,
+    /// Rotation rate.
     pub rotation_rate_radps: Option<f64>,
+    /// `zonal` (μ and J2–J4, the default) or `uniform` (analytic checks).
     #[serde(default)]
     pub gravity: GravityModel,
+    /// Acceleration of the uniform field.
     pub uniform_gravity_mps2: Option<f64>,
 }
 
@@ -77,6 +94,7 @@ pub enum AtmosphereModel {
     /// 1962 U.S. Standard Atmosphere.
     #[default]
     Us1962,
+    /// No atmosphere (vacuum).
     None,
     /// Columns `altitude_m`, `temperature_k`, `pressure_pa`, `density_kgpm3`.
     Table,
@@ -86,14 +104,20 @@ pub enum AtmosphereModel {
 #[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct AtmosphereFile {
+    /// `us1962`, `none` or `table`.
     #[serde(default)]
     pub model: AtmosphereModel,
+    /// Table: geometric altitudes, increasing.
     pub altitude_m: Option<Vec<f64>>,
+    /// Table: temperature at each altitude.
     pub temperature_k: Option<Vec<f64>>,
+    /// Table: pressure at each altitude.
     pub pressure_pa: Option<Vec<f64>>,
+    /// Table: density at each altitude.
     pub density_kgpm3: Option<Vec<f64>>,
     /// Constant wind (north, east, up) relative to the planet.
     pub wind_mps: Option<[f64; 3]>,
+    /// Wind against altitude.
     pub wind_table: Option<WindTableFile>,
 }
 
@@ -101,9 +125,13 @@ pub struct AtmosphereFile {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct WindTableFile {
+    /// Geometric altitudes, increasing.
     pub altitude_m: Vec<f64>,
+    /// Northward wind.
     pub north_mps: Vec<f64>,
+    /// Eastward wind.
     pub east_mps: Vec<f64>,
+    /// Upward wind.
     pub up_mps: Vec<f64>,
 }
 
@@ -111,10 +139,14 @@ pub struct WindTableFile {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct LaunchFile {
+    /// Geodetic latitude.
     pub latitude_deg: f64,
+    /// Longitude, east positive.
     pub longitude_deg: f64,
+    /// Altitude above the spheroid.
     #[serde(default)]
     pub altitude_m: f64,
+    /// Launch-frame downrange direction, from north.
     pub azimuth_deg: f64,
     /// Initial inertial speed; absent = at rest on the rotating planet.
     pub speed_inertial_mps: Option<f64>,
@@ -129,13 +161,19 @@ pub struct LaunchFile {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct VehicleFile {
+    /// Name the phases use.
     pub name: String,
+    /// Everything but the propellant (payload included).
     pub structure_mass_kg: f64,
+    /// Propellant loaded.
     pub propellant_mass_kg: f64,
+    /// Reference area of the coefficients.
     #[serde(default)]
     pub reference_area_m2: f64,
+    /// `[[vehicle.engine]]` entries.
     #[serde(default, rename = "engine")]
     pub engines: Vec<EngineFile>,
+    /// `[vehicle.aero]`.
     #[serde(default)]
     pub aero: AeroFile,
 }
@@ -144,12 +182,17 @@ pub struct VehicleFile {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct EngineFile {
+    /// Vacuum thrust at full throttle.
     pub thrust_vac_n: f64,
+    /// Vacuum specific impulse.
     pub isp_vac_s: f64,
+    /// Nozzle exit area (back-pressure loss).
     #[serde(default)]
     pub exit_area_m2: f64,
+    /// Pitch incidence of the thrust line.
     #[serde(default)]
     pub incidence_pitch_deg: f64,
+    /// Yaw incidence of the thrust line.
     #[serde(default)]
     pub incidence_yaw_deg: f64,
 }
@@ -158,10 +201,15 @@ pub struct EngineFile {
 #[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct AeroFile {
+    /// Drag coefficient.
     pub cd: Option<CoeffFile>,
+    /// Lift coefficient.
     pub cl: Option<CoeffFile>,
+    /// Axial-force coefficient.
     pub ca: Option<CoeffFile>,
+    /// Normal-force coefficient.
     pub cn: Option<CoeffFile>,
+    /// Side-force coefficient.
     pub cy: Option<CoeffFile>,
 }
 
@@ -169,7 +217,9 @@ pub struct AeroFile {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(untagged)]
 pub enum CoeffFile {
+    /// The same value everywhere.
     Constant(f64),
+    /// A table of one to three axes.
     Table(TableFile),
 }
 
@@ -177,7 +227,9 @@ pub enum CoeffFile {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct TableFile {
+    /// One to three axes.
     pub axes: Vec<AxisFile>,
+    /// Nested arrays, first axis outermost.
     pub data: toml::Value,
 }
 
@@ -185,7 +237,9 @@ pub struct TableFile {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct AxisFile {
+    /// State-variable key of the axis.
     pub variable: String,
+    /// Increasing breakpoints, in the key's unit.
     pub values: Vec<f64>,
 }
 
@@ -203,25 +257,33 @@ pub enum IntegratorFile {
 #[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct PhaseFile {
+    /// Phase name (default `phase_N`).
     pub name: Option<String>,
     /// Switching vehicle stages: the old one is jettisoned and the new one loaded.
     pub vehicle: Option<String>,
     /// Load the vehicle's full propellant at phase start (default: when the vehicle changes).
     pub reload_propellant: Option<bool>,
+    /// `rk4` or `dopri5`.
     pub integrator: Option<IntegratorFile>,
+    /// RK4 step (first step for dopri5).
     pub step_s: Option<f64>,
     /// Relative tolerance of the adaptive integrator.
     pub tolerance: Option<f64>,
+    /// Largest dopri5 step.
     pub max_step_s: Option<f64>,
+    /// Throttle, 0 to 1.
     pub throttle: Option<f64>,
     /// Autothrottle: keep |sensed acceleration| at or below this (`inf` = off).
     pub max_sensed_acceleration_mps2: Option<f64>,
+    /// Longest the phase may run.
     pub max_duration_s: Option<f64>,
     /// Locate aerodynamic-table breakpoint crossings and autothrottle on/off
     /// exactly (default true): trajectories become smooth functions of the
     /// inputs. `false` lets RK4 steps straddle them, as the original POST does.
     pub locate_switches: Option<bool>,
+    /// Steering angles set in this phase.
     pub steering: Option<SteeringFile>,
+    /// End conditions (not inherited).
     pub end: Option<EndsFile>,
 }
 
@@ -230,11 +292,17 @@ pub struct PhaseFile {
 #[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SteeringFile {
+    /// Euler roll.
     pub roll: Option<PolyFile>,
+    /// Euler yaw.
     pub yaw: Option<PolyFile>,
+    /// Euler pitch (0 = launch vertical, −90 = horizontal downrange).
     pub pitch: Option<PolyFile>,
+    /// Angle of attack.
     pub alpha: Option<PolyFile>,
+    /// Sideslip.
     pub sideslip: Option<PolyFile>,
+    /// Bank angle.
     pub bank: Option<PolyFile>,
 }
 
@@ -243,13 +311,18 @@ pub struct SteeringFile {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct PolyFile {
+    /// Independent variable (default `time_since_phase_s`).
     #[serde(default = "default_poly_var")]
     pub variable: String,
+    /// Constant term; absent: continue from the previous phase.
     pub c0: Option<f64>,
+    /// Linear coefficient.
     #[serde(default)]
     pub c1: f64,
+    /// Quadratic coefficient.
     #[serde(default)]
     pub c2: f64,
+    /// Cubic coefficient.
     #[serde(default)]
     pub c3: f64,
 }
@@ -262,7 +335,9 @@ fn default_poly_var() -> String {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(untagged)]
 pub enum EndsFile {
+    /// A single condition.
     One(EndFile),
+    /// Several; the first met ends the phase.
     Many(Vec<EndFile>),
 }
 
@@ -270,8 +345,11 @@ pub enum EndsFile {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct EndFile {
+    /// State-variable key.
     pub variable: String,
+    /// Value to reach, in the key's unit.
     pub value: f64,
+    /// Which crossings count.
     #[serde(default)]
     pub direction: DirectionFile,
 }
@@ -281,7 +359,10 @@ pub struct EndFile {
 #[serde(rename_all = "snake_case")]
 pub enum DirectionFile {
     #[default]
+    /// Either way.
     Any,
+    /// Only while increasing.
     Increasing,
+    /// Only while decreasing.
     Decreasing,
 }

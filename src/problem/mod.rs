@@ -1,5 +1,5 @@
 //! The validated, typed problem: everything in SI units and radians, names
-//! resolved to indices. Built from a TOML problem file ([`file`]) or from the
+//! resolved to indices. Built from a TOML problem file ([`file`](mod@file)) or from the
 //! earlier rewrite's JSON phase array ([`legacy`]); consumed by the simulator.
 
 pub mod build;
@@ -35,15 +35,22 @@ pub struct Launch {
 /// Wind relative to the rotating planet, in local (north, east, up) axes.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Wind {
+    /// No wind: the air moves with the planet.
     None,
+    /// The same wind at every altitude.
     Constant {
+        /// Wind velocity relative to the planet (north, east, up).
         north_east_up_mps: [f64; 3],
     },
     /// Against geometric altitude (m), linear, clamped.
     Table {
+        /// Geometric altitudes, increasing.
         altitude_m: Vec<f64>,
+        /// Northward wind at each altitude.
         north_mps: Vec<f64>,
+        /// Eastward wind at each altitude.
         east_mps: Vec<f64>,
+        /// Upward wind at each altitude.
         up_mps: Vec<f64>,
     },
 }
@@ -54,39 +61,54 @@ pub enum Integrator {
     /// Classical fixed-step Runge–Kutta 4 (POST's), step `step_s`.
     Rk4,
     /// Adaptive Dormand–Prince 5(4); `step_s` is the first trial step.
-    DormandPrince { rel_tol: f64, max_step_s: f64 },
+    DormandPrince {
+        /// Error tolerance per step, relative to the state's size.
+        rel_tol: f64,
+        /// Largest step.
+        max_step_s: f64,
+    },
 }
 
 /// Crossing direction an event waits for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Direction {
+    /// Either way.
     Any,
+    /// Only while the variable increases.
     Increasing,
+    /// Only while the variable decreases.
     Decreasing,
 }
 
 /// A phase ends when `var` reaches `value` (SI).
 #[derive(Clone, Debug, PartialEq)]
 pub struct EndCondition {
+    /// The state variable watched.
     pub var: Var,
+    /// The value it must reach (SI).
     pub value: f64,
+    /// Which crossings count.
     pub direction: Direction,
 }
 
 /// One flight phase, with every inherited setting filled in.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Phase {
+    /// The phase's name.
     pub name: String,
     /// Index into [`Problem::vehicles`].
     pub vehicle: usize,
     /// Load the vehicle's propellant at phase start (staging, or an explicit reload).
     pub reload_propellant: bool,
+    /// How the phase is integrated.
     pub integrator: Integrator,
+    /// RK4 step (first step for the adaptive integrator).
     pub step_s: f64,
     /// Commanded throttle in [0, 1]; 0 means engines off.
     pub throttle: f64,
     /// Autothrottle limit on |sensed acceleration|; infinite = off.
     pub max_sensed_acceleration_mps2: f64,
+    /// Attitude commands.
     pub steering: Steering,
     /// The phase ends at the first of these.
     pub ends: Vec<EndCondition>,
@@ -101,11 +123,17 @@ pub struct Phase {
 pub struct Problem {
     /// Where it came from (file name), for messages.
     pub source: String,
+    /// Planet shape, gravity and rotation.
     pub planet: Planet,
+    /// Atmosphere model.
     pub atmosphere: Atmosphere,
+    /// Wind relative to the planet.
     pub wind: Wind,
+    /// Launch site and launch-frame orientation.
     pub launch: Launch,
+    /// Vehicles the phases switch between.
     pub vehicles: Vec<Vehicle>,
+    /// Phases in flight order.
     pub phases: Vec<Phase>,
 }
 

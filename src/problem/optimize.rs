@@ -21,16 +21,25 @@ use crate::sim::{Run, RunOptions, RunStatus, Simulator};
 #[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct OptimizeFile {
+    /// `sqp` (default) or `pgm`.
     pub method: Option<Method>,
+    /// Iteration limit.
     pub max_iterations: Option<usize>,
+    /// Scaled first-order optimality for convergence.
     pub optimality_tolerance: Option<f64>,
+    /// Forward or central differences.
     pub fd: Option<FdKind>,
+    /// Scaled finite-difference step.
     pub fd_step: Option<f64>,
+    /// Largest scaled change of a variable per iteration.
     pub max_step: Option<f64>,
     #[serde(default, rename = "variable")]
+    /// `[[optimize.variable]]` entries.
     pub variables: Vec<VariableFile>,
+    /// `[optimize.objective]`; absent for targeting.
     pub objective: Option<ObjectiveFile>,
     #[serde(default, rename = "constraint")]
+    /// `[[optimize.constraint]]` entries.
     pub constraints: Vec<ConstraintFile>,
 }
 
@@ -38,8 +47,11 @@ pub struct OptimizeFile {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct VariableFile {
+    /// Problem path of the field varied.
     pub path: String,
+    /// Lower bound.
     pub lower: Option<f64>,
+    /// Upper bound.
     pub upper: Option<f64>,
     /// Typical size (scaling and finite-difference steps); default |initial| or 1.
     pub typical: Option<f64>,
@@ -50,7 +62,9 @@ pub struct VariableFile {
 #[serde(rename_all = "snake_case")]
 pub enum Sense {
     #[default]
+    /// Smaller is better.
     Minimize,
+    /// Larger is better.
     Maximize,
 }
 
@@ -58,10 +72,12 @@ pub enum Sense {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectiveFile {
+    /// State-variable key.
     pub variable: String,
     /// Phase at whose end it is taken (default: the final state).
     pub phase: Option<String>,
     #[serde(default)]
+    /// Minimize or maximize.
     pub sense: Sense,
     /// Typical size of its changes (default: its initial value).
     pub scale: Option<f64>,
@@ -71,13 +87,17 @@ pub struct ObjectiveFile {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ConstraintFile {
+    /// State-variable key.
     pub variable: String,
     /// Phase at whose end it is taken (default: the final state).
     pub phase: Option<String>,
     /// Path constraint: the extreme over this phase, or `"flight"` for all phases.
     pub over: Option<String>,
+    /// Equality target.
     pub target: Option<f64>,
+    /// Lower limit.
     pub min: Option<f64>,
+    /// Upper limit.
     pub max: Option<f64>,
     /// Met when within this of the target/bound (default 1e-6·max(1, |value|)).
     pub tolerance: Option<f64>,

@@ -16,8 +16,11 @@ use crate::problem::{Integrator, Wind};
 /// Per-simulation constants shared by all evaluations.
 #[derive(Clone, Debug)]
 pub struct Env {
+    /// Planet model.
     pub planet: Planet,
+    /// Atmosphere model.
     pub atmosphere: Atmosphere,
+    /// Wind model.
     pub wind: Wind,
     /// Rows: launch-frame axes x_L (up), y_L, z_L (downrange) in inertial components.
     pub launch_axes: Matrix3<f64>,
@@ -28,15 +31,23 @@ pub struct Env {
 /// The settings of the phase being flown, resolved for the loop.
 #[derive(Clone, Debug)]
 pub struct PhaseRt<'a> {
+    /// The vehicle flying.
     pub vehicle: &'a Vehicle,
+    /// Its engines, pre-summed.
     pub propulsion: &'a PropulsionSet,
+    /// Euler or aerodynamic steering.
     pub mode: SteeringMode,
+    /// The three steering polynomials, c0 resolved.
     pub polys: [ResolvedPoly; 3],
+    /// Commanded throttle.
     pub throttle: f64,
+    /// Autothrottle limit (infinite: off).
     pub max_sensed_acceleration_mps2: f64,
     /// Engines running (propellant left, throttle > 0).
     pub burning: bool,
+    /// Time the phase began.
     pub t_start_s: f64,
+    /// The phase's integrator.
     pub integrator: Integrator,
     /// Hold the aerodynamic-table segments and the throttle mode below
     /// (within a step); false only for the first evaluation of a phase.
@@ -53,39 +64,67 @@ pub type Y = [f64; 7];
 /// Everything known at one instant (SI, radians).
 #[derive(Clone, Debug, Default)]
 pub struct Ctx {
+    /// Time since launch.
     pub t: f64,
+    /// Time since the phase began.
     pub t_phase: f64,
+    /// Inertial position.
     pub r: Vector3<f64>,
+    /// Inertial velocity.
     pub v: Vector3<f64>,
+    /// Propellant remaining.
     pub propellant_kg: f64,
+    /// Vehicle mass.
     pub mass_kg: f64,
+    /// Planet-fixed position.
     pub r_fixed: Vector3<f64>,
+    /// Planet-relative velocity in planet-fixed axes.
     pub v_fixed: Vector3<f64>,
     /// Planet-relative velocity, inertial components.
     pub v_rel: Vector3<f64>,
+    /// Velocity relative to the air, inertial components.
     pub v_air: Vector3<f64>,
+    /// Geodetic latitude (rad).
     pub latitude: f64,
+    /// Longitude (rad).
     pub longitude: f64,
+    /// Geodetic altitude.
     pub altitude_m: f64,
+    /// Geopotential altitude.
     pub geopotential_m: f64,
+    /// Gravitational acceleration, inertial.
     pub gravity: Vector3<f64>,
+    /// Atmosphere at the altitude.
     pub atm: AtmState,
+    /// Speed relative to the air.
     pub airspeed: f64,
+    /// Mach number.
     pub mach: f64,
+    /// Dynamic pressure.
     pub q_pa: f64,
     /// Rows: body axes in inertial components.
     pub body: Matrix3<f64>,
+    /// Euler roll, yaw, pitch (rad).
     pub euler: [f64; 3],
+    /// Angle of attack (rad).
     pub alpha: f64,
+    /// Sideslip (rad).
     pub sideslip: f64,
+    /// Bank angle (rad).
     pub bank: f64,
     /// C_A, C_N, C_Y, C_D, C_L.
     pub coeffs: [f64; 5],
+    /// Aerodynamic force, body axes.
     pub aero_body_n: Vector3<f64>,
+    /// Throttle after the autothrottle.
     pub throttle: f64,
+    /// Thrust, body axes.
     pub thrust_body_n: Vector3<f64>,
+    /// Propellant mass flow.
     pub mass_flow_kgps: f64,
+    /// Sensed acceleration (thrust + aero) / mass, body axes.
     pub sensed_body: Vector3<f64>,
+    /// Total inertial acceleration.
     pub accel: Vector3<f64>,
     /// Autothrottle switching function: positive when the mode should change.
     pub throttle_switch: f64,

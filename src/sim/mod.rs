@@ -25,31 +25,61 @@ use vars::{N_VARS, Var};
 /// A simulation that could not be completed (the optimizer can step back from it).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SimError {
+    /// The state became NaN or infinite.
     #[error("state became non-finite in phase '{phase}' at t = {time_s:.3} s")]
-    NonFinite { phase: String, time_s: f64 },
+    NonFinite {
+        /// Phase name.
+        phase: String,
+        /// Time of the failure.
+        time_s: f64,
+    },
+    /// The vehicle mass fell to zero or below.
     #[error("mass is not positive ({mass_kg:.3} kg) in phase '{phase}' at t = {time_s:.3} s")]
     NonPositiveMass {
+        /// Phase name.
         phase: String,
+        /// Time of the failure.
         time_s: f64,
+        /// The mass reached.
         mass_kg: f64,
     },
+    /// The adaptive step fell below its floor.
     #[error("step size collapsed to {step_s:e} s in phase '{phase}' at t = {time_s:.3} s")]
     StepTooSmall {
+        /// Phase name.
         phase: String,
+        /// Time of the failure.
         time_s: f64,
+        /// The step reached.
         step_s: f64,
     },
+    /// A phase needed more steps than the safety limit.
     #[error("more than {limit} integration steps in phase '{phase}'")]
-    TooManySteps { phase: String, limit: usize },
+    TooManySteps {
+        /// Phase name.
+        phase: String,
+        /// The step limit.
+        limit: usize,
+    },
 }
 
 /// Why a phase ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum EndReason {
     /// End condition number `index` of the phase was met.
-    Event { index: usize, var: Var, value: f64 },
+    Event {
+        /// Position in the phase's `end` list.
+        index: usize,
+        /// The variable that reached its value.
+        var: Var,
+        /// The value (SI).
+        value: f64,
+    },
     /// The phase reached its maximum duration.
-    TimeLimit { max_duration_s: f64 },
+    TimeLimit {
+        /// The limit.
+        max_duration_s: f64,
+    },
     /// Altitude reached zero while descending.
     GroundImpact,
 }
@@ -91,6 +121,7 @@ impl RunStatus {
 /// All catalogue values at one instant (SI).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Snapshot {
+    /// Every catalogue variable, SI, indexed by `Var::index`.
     pub values: [f64; N_VARS],
 }
 
@@ -108,26 +139,35 @@ impl Snapshot {
 /// The outcome of one phase.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PhaseOutcome {
+    /// Phase name.
     pub name: String,
+    /// Why it ended.
     pub reason: EndReason,
+    /// The state at its end.
     pub end: Snapshot,
+    /// Integration steps taken.
     pub steps: usize,
 }
 
 /// One recorded trajectory point.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrajectoryPoint {
+    /// Index of the phase the point belongs to.
     pub phase: usize,
+    /// Every catalogue variable, SI.
     pub values: [f64; N_VARS],
 }
 
 /// Result of one simulation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Run {
+    /// How the run ended.
     pub status: RunStatus,
+    /// The phases flown, in order.
     pub phases: Vec<PhaseOutcome>,
     /// Empty unless recording was asked for.
     pub trajectory: Vec<TrajectoryPoint>,
+    /// Derivative evaluations used.
     pub evaluations: usize,
 }
 

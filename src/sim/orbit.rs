@@ -5,14 +5,23 @@ use nalgebra::Vector3;
 /// Classical elements; angles in radians.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Elements {
+    /// Semi-major axis (negative if hyperbolic).
     pub semi_major_axis_m: f64,
+    /// Eccentricity.
     pub eccentricity: f64,
+    /// Inclination.
     pub inclination_rad: f64,
+    /// Right ascension of the ascending node.
     pub raan_rad: f64,
+    /// Argument of periapsis.
     pub argument_of_perigee_rad: f64,
+    /// True anomaly.
     pub true_anomaly_rad: f64,
+    /// Apoapsis radius (infinite if unbound).
     pub apoapsis_radius_m: f64,
+    /// Periapsis radius.
     pub periapsis_radius_m: f64,
+    /// Specific orbital energy v²/2 − μ/r.
     pub energy_jpkg: f64,
 }
 

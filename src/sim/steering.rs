@@ -10,8 +10,11 @@ use super::vars::Var;
 /// `c0 = None` continues the angle from the end of the previous phase.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AnglePoly {
+    /// Independent variable of the polynomial.
     pub var: Var,
+    /// Constant term; `None`: continue from the previous phase's angle.
     pub c0: Option<f64>,
+    /// c1, c2, c3, in degrees per power of the variable in its key's unit.
     pub c: [f64; 3],
 }
 
@@ -53,7 +56,9 @@ impl SteeringMode {
 /// A phase's steering law.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Steering {
+    /// Euler or aerodynamic angles.
     pub mode: SteeringMode,
+    /// The three angles: roll, yaw, pitch (Euler) or alpha, sideslip, bank (aerodynamic).
     pub angles: [AnglePoly; 3],
 }
 
@@ -69,9 +74,11 @@ impl Default for Steering {
 /// A polynomial ready for the integration loop: all four coefficients, degrees.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ResolvedPoly {
+    /// Independent variable.
     pub var: Var,
     /// SI → display factor of the variable.
     pub scale: f64,
+    /// c0..c3, in degrees per power of the variable in its key's unit.
     pub c: [f64; 4],
 }
 
@@ -84,7 +91,7 @@ impl ResolvedPoly {
     }
 }
 
-/// [BL]: rows are the body axes in launch-frame components, for Euler angles
+/// `[BL]`: rows are the body axes in launch-frame components, for Euler angles
 /// applied pitch (about y_L) first, then yaw (about z), then roll (about x_B).
 /// With roll = yaw = 0: x_B = cos θ x_L − sin θ z_L.
 pub fn body_from_launch(roll: f64, yaw: f64, pitch: f64) -> Matrix3<f64> {
@@ -97,7 +104,7 @@ pub fn body_from_launch(roll: f64, yaw: f64, pitch: f64) -> Matrix3<f64> {
     rx * rz * ry
 }
 
-/// Inverse of [`body_from_launch`]: (roll, yaw, pitch) of a [BL] matrix.
+/// Inverse of [`body_from_launch`]: (roll, yaw, pitch) of a `[BL]` matrix.
 pub fn euler_from_body_launch(m: &Matrix3<f64>) -> (f64, f64, f64) {
     let yaw = m[(0, 1)].clamp(-1.0, 1.0).asin();
     let pitch = (-m[(0, 2)]).atan2(m[(0, 0)]);

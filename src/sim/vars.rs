@@ -130,6 +130,29 @@ impl Var {
         Var::ALL.iter().copied().find(|v| v.key() == key)
     }
 
+    /// The unit of the key, read off its suffix (`-` for a pure number).
+    pub fn unit(self) -> &'static str {
+        const SUFFIXES: [(&str, &str); 12] = [
+            ("_mps2", "m/s²"),
+            ("_mps", "m/s"),
+            ("_kgpm3", "kg/m³"),
+            ("_kgps", "kg/s"),
+            ("_jpkg", "J/kg"),
+            ("_deg", "deg"),
+            ("_kg", "kg"),
+            ("_pa", "Pa"),
+            ("_m", "m"),
+            ("_s", "s"),
+            ("_n", "N"),
+            ("_k", "K"),
+        ];
+        let key = self.key();
+        SUFFIXES
+            .iter()
+            .find(|(s, _)| key.ends_with(s))
+            .map_or("-", |(_, u)| u)
+    }
+
     /// Position of the variable in [`Var::ALL`].
     pub fn index(self) -> usize {
         self as usize
@@ -195,5 +218,21 @@ mod tests {
         keys.sort();
         keys.dedup();
         assert_eq!(keys.len(), N_VARS);
+    }
+
+    #[test]
+    fn units_follow_the_key_suffix() {
+        assert_eq!(Var::SensedAcceleration.unit(), "m/s²");
+        assert_eq!(Var::VelocityInertialNorm.unit(), "m/s");
+        assert_eq!(Var::Density.unit(), "kg/m³");
+        assert_eq!(Var::MassFlow.unit(), "kg/s");
+        assert_eq!(Var::Mass.unit(), "kg");
+        assert_eq!(Var::Thrust.unit(), "N");
+        assert_eq!(Var::Temperature.unit(), "K");
+        assert_eq!(Var::Time.unit(), "s");
+        assert_eq!(Var::Latitude.unit(), "deg");
+        assert_eq!(Var::Mach.unit(), "-");
+        assert_eq!(Var::Eccentricity.unit(), "-");
+        assert_eq!(Var::SpecificEnergy.unit(), "J/kg");
     }
 }
