@@ -70,3 +70,28 @@ fn unknown_output_variable_and_bad_constraint() {
     let e = error_of(|t| t.replacen("target = 0.0\ntolerance = 5e-4", "tolerance = 5e-4", 1));
     assert!(e.contains("give target, or min and/or max"), "{e}");
 }
+
+#[test]
+fn bounds_that_cross_or_exclude_the_start() {
+    let first = "path = \"phase.pitch_over_1.steering.pitch.c1\"\n";
+    let e = error_of(|t| t.replacen(first, &format!("{first}lower = 0.5\nupper = -0.5\n"), 1));
+    assert!(
+        e.contains("optimize.variable[0].lower")
+            && e.contains(
+                "'phase.pitch_over_1.steering.pitch.c1': lower (0.5) exceeds upper (-0.5)"
+            ),
+        "{e}"
+    );
+    // The POST start is -0.40295911: a lower bound above it excludes it.
+    let e = error_of(|t| t.replacen(first, &format!("{first}lower = -0.3\n"), 1));
+    assert!(
+        e.contains("optimize.variable[0].lower")
+            && e.contains("initial value -0.40295911 is outside the bounds [-0.3, inf]"),
+        "{e}"
+    );
+    let e = error_of(|t| t.replacen(first, &format!("{first}upper = -0.5\n"), 1));
+    assert!(
+        e.contains("optimize.variable[0].upper") && e.contains("outside the bounds [-inf, -0.5]"),
+        "{e}"
+    );
+}

@@ -612,7 +612,19 @@ impl SimNlp {
             let lower = v.lower.unwrap_or(f64::NEG_INFINITY);
             let upper = v.upper.unwrap_or(f64::INFINITY);
             if lower.is_nan() || upper.is_nan() || lower > upper {
-                return Err(err(p.key("lower"), "lower exceeds upper".into()));
+                return Err(err(
+                    p.key("lower"),
+                    format!("'{}': lower ({lower}) exceeds upper ({upper})", v.path),
+                ));
+            }
+            if initial < lower || initial > upper {
+                return Err(err(
+                    p.key(if initial < lower { "lower" } else { "upper" }),
+                    format!(
+                        "'{}': the initial value {initial} is outside the bounds [{lower}, {upper}]",
+                        v.path
+                    ),
+                ));
             }
             let typical = v
                 .typical

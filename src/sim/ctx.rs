@@ -400,6 +400,10 @@ impl Ctx {
             Var::ApogeeAltitude => orbit().apoapsis_radius_m - env.planet.equatorial_radius_m,
             Var::PerigeeAltitude => orbit().periapsis_radius_m - env.planet.equatorial_radius_m,
             Var::SpecificEnergy => orbit().energy_jpkg,
+            Var::ImpactLatitude => self.impact_point(env)[0],
+            Var::ImpactLongitude => self.impact_point(env)[1],
+            Var::ImpactDownrange => self.impact_point(env)[2],
+            Var::ImpactTimeToGo => self.impact_point(env)[3],
             Var::Roll => self.euler[0],
             Var::Yaw => self.euler[1],
             Var::Pitch => self.euler[2],
@@ -427,10 +431,38 @@ impl Ctx {
         }
     }
 
+    /// Instantaneous impact point: geodetic latitude, longitude (rad), ground
+    /// range from the launch site (m) and time of flight (s) of a vacuum
+    /// two-body fall to the spheroid, the planet turning meanwhile; NaN when
+    /// the path does not come down.
+    fn impact_point(&self, env: &Env) -> [f64; 4] {
+        let p = &env.planet;
+        let (a, b) = (p.equatorial_radius_m, p.polar_radius_m);
+        let surface = |d: &Vector3<f64>| {
+            let u = d / d.norm();
+            1.0 / ((u.x * u.x + u.y * u.y) / (a * a) + u.z * u.z / (b * b)).sqrt()
+        };
+        let Some((pos, tof)) = orbit::impact(&self.r, &self.v, p.mu_m3ps2, surface) else {
+            return [f64::NAN; 4];
+        };
+        let (s, c) = (p.rotation_rate_radps * (self.t + tof)).sin_cos();
+        let fixed = Vector3::new(c * pos.x + s * pos.y, -s * pos.x + c * pos.y, pos.z);
+        let (lat, _) = p.geodetic(&fixed);
+        let lon = fixed.y.atan2(fixed.x);
+        let u = fixed / fixed.norm();
+        let range = u
+            .cross(&env.launch_site_unit)
+            .norm()
+            .atan2(u.dot(&env.launch_site_unit))
+            * p.equatorial_radius_m;
+        [lat, lon, range, tof]
+    }
+
     /// All catalogue values (SI), in [`Var::ALL`] order.
     pub fn snapshot(&self, env: &Env) -> [f64; N_VARS] {
         let mut out = [0.0; N_VARS];
         let el = orbit::elements(&self.r, &self.v, env.planet.mu_m3ps2);
+        let iip = self.impact_point(env);
         for (slot, var) in out.iter_mut().zip(Var::ALL) {
             *slot = match var {
                 Var::SemiMajorAxis => el.semi_major_axis_m,
@@ -442,6 +474,10 @@ impl Ctx {
                 Var::ApogeeAltitude => el.apoapsis_radius_m - env.planet.equatorial_radius_m,
                 Var::PerigeeAltitude => el.periapsis_radius_m - env.planet.equatorial_radius_m,
                 Var::SpecificEnergy => el.energy_jpkg,
+                Var::ImpactLatitude => iip[0],
+                Var::ImpactLongitude => iip[1],
+                Var::ImpactDownrange => iip[2],
+                Var::ImpactTimeToGo => iip[3],
                 _ => self.value(*var, env),
             };
         }

@@ -82,9 +82,125 @@ pub fn elements(r: &Vector3<f64>, v: &Vector3<f64>, mu: f64) -> Elements {
     }
 }
 
+/// Where the two-body (vacuum, non-rotating-gravity) path from `(r, v)`
+/// first comes down to the surface, `surface_radius(direction)` from the
+/// centre: the inertial impact position and the time of flight to it. `None`
+/// if it never comes down (the periapsis is above the surface, or the path
+/// is unbound). A state already below the surface impacts at once.
+pub fn impact(
+    r: &Vector3<f64>,
+    v: &Vector3<f64>,
+    mu: f64,
+    surface_radius: impl Fn(&Vector3<f64>) -> f64,
+) -> Option<(Vector3<f64>, f64)> {
+    use std::f64::consts::TAU;
+    let rn = r.norm();
+    if rn.is_nan() || rn <= 0.0 {
+        return None;
+    }
+    if rn <= surface_radius(r) {
+        return Some((*r, 0.0));
+    }
+    let h = r.cross(v);
+    let hn = h.norm();
+    let e_vec = v.cross(&h) / mu - r / rn;
+    let e = e_vec.norm();
+    if e.is_nan() || e >= 1.0 || hn == 0.0 || e < 1e-12 {
+        return None; // unbound, radial, or circular above the surface
+    }
+    let p = hn * hn / mu;
+    let r_hat = r / rn;
+    let s_hat = h.cross(r) / (hn * rn); // in-plane, 90° ahead of r
+    // True anomaly now, in [0, 2π).
+    let nu0 = {
+        let c = e_vec.dot(&r_hat) / e;
+        let s = e_vec.cross(&r_hat).dot(&h) / (e * hn);
+        s.atan2(c).rem_euclid(TAU)
+    };
+    let mut radius = surface_radius(r);
+    let mut nu_i = f64::NAN;
+    let mut pos = *r;
+    for _ in 0..6 {
+        let c = (p / radius - 1.0) / e;
+        if c > 1.0 {
+            return None; // periapsis above this radius: it never comes down
+        }
+        if c < -1.0 {
+            return Some((*r, 0.0)); // apoapsis below it: the whole orbit is
+        }
+        // The descending crossing, true anomaly in [π, 2π).
+        nu_i = TAU - c.acos();
+        if nu_i < nu0 {
+            return Some((*r, 0.0)); // below the surface already (descending)
+        }
+        let dnu = nu_i - nu0;
+        let ri = p / (1.0 + e * nu_i.cos());
+        pos = (r_hat * dnu.cos() + s_hat * dnu.sin()) * ri;
+        let next = surface_radius(&pos);
+        let converged = (next - radius).abs() <= 1e-9 * radius;
+        radius = next;
+        if converged {
+            break;
+        }
+    }
+    let a = p / (1.0 - e * e);
+    let n = (mu / (a * a * a)).sqrt();
+    let mean = |nu: f64| {
+        let ecc =
+            2.0 * ((1.0 - e).sqrt() * (0.5 * nu).sin()).atan2((1.0 + e).sqrt() * (0.5 * nu).cos());
+        let ecc = ecc.rem_euclid(TAU);
+        ecc - e * ecc.sin()
+    };
+    let tof = (mean(nu_i) - mean(nu0)) / n;
+    Some((pos, tof.max(0.0)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn impact_of_a_ballistic_arc_is_where_and_when_it_lands() {
+        // A symmetric arc: launched from the surface at 45°, it lands at the
+        // mirror point; the time agrees with a step-by-step integration.
+        let mu: f64 = 3.986004418e14;
+        let big_r = 6.378e6;
+        let (speed, gamma) = (3000.0, 45f64.to_radians());
+        let r0 = Vector3::new(big_r + 1.0, 0.0, 0.0);
+        let v0 = Vector3::new(speed * gamma.sin(), speed * gamma.cos(), 0.0);
+        let (pos, tof) = impact(&r0, &v0, mu, |_| big_r).unwrap();
+        assert!((pos.norm() - big_r).abs() < 1e-6);
+        // Integrate with small RK4 steps to the same radius.
+        let acc = |r: &Vector3<f64>| -r * (mu / r.norm().powi(3));
+        let (mut r, mut v, mut t, dt) = (r0, v0, 0.0, 0.01);
+        while !(r.norm() < big_r && v.dot(&r) < 0.0) {
+            let (k1r, k1v) = (v, acc(&r));
+            let (k2r, k2v) = (v + k1v * (dt / 2.0), acc(&(r + k1r * (dt / 2.0))));
+            let (k3r, k3v) = (v + k2v * (dt / 2.0), acc(&(r + k2r * (dt / 2.0))));
+            let (k4r, k4v) = (v + k3v * dt, acc(&(r + k3r * dt)));
+            r += (k1r + k2r * 2.0 + k3r * 2.0 + k4r) * (dt / 6.0);
+            v += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (dt / 6.0);
+            t += dt;
+        }
+        assert!((t - tof).abs() < 0.02, "{t} vs {tof}");
+        assert!((r - pos).norm() < 50.0, "{}", (r - pos).norm());
+        // Symmetric: the range angle is twice the angle to the apex.
+        let range = pos.y.atan2(pos.x);
+        assert!(range > 0.0);
+        // In orbit above the surface: no impact; below it: at once.
+        let vc = (mu / (big_r + 3e5)).sqrt();
+        assert!(
+            impact(
+                &Vector3::new(big_r + 3e5, 0.0, 0.0),
+                &Vector3::new(0.0, vc, 0.0),
+                mu,
+                |_| big_r
+            )
+            .is_none()
+        );
+        let below = Vector3::new(big_r - 10.0, 0.0, 0.0);
+        assert_eq!(impact(&below, &v0, mu, |_| big_r), Some((below, 0.0)));
+    }
 
     #[test]
     fn circular_equatorial_and_inclined() {

@@ -95,6 +95,10 @@ catalogue! {
     ApogeeAltitude => "apogee_altitude_m", State, 1.0, "apogee radius minus equatorial radius (infinite if unbound)";
     PerigeeAltitude => "perigee_altitude_m", State, 1.0, "perigee radius minus equatorial radius";
     SpecificEnergy => "specific_energy_jpkg", State, 1.0, "two-body orbital energy v²/2 − μ/r";
+    ImpactLatitude => "impact_latitude_deg", State, DEG, "instantaneous impact point (vacuum two-body fall to the spheroid), geodetic latitude; NaN if in orbit";
+    ImpactLongitude => "impact_longitude_deg", State, DEG, "instantaneous impact point, longitude";
+    ImpactDownrange => "impact_downrange_m", State, 1.0, "instantaneous impact point, ground range from the launch site";
+    ImpactTimeToGo => "impact_time_to_go_s", State, 1.0, "time of flight to the instantaneous impact point";
     Roll => "roll_deg", Attitude, DEG, "inertial Euler roll angle relative to the launch frame";
     Yaw => "yaw_deg", Attitude, DEG, "inertial Euler yaw angle relative to the launch frame";
     Pitch => "pitch_deg", Attitude, DEG, "inertial Euler pitch angle (0 = launch vertical, −90 = horizontal downrange)";
