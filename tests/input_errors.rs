@@ -99,3 +99,39 @@ fn missing_file_is_an_io_error() {
     let e = post_opt::Problem::from_path(std::path::Path::new("no/such/file.toml")).unwrap_err();
     assert!(e.to_string().starts_with("no/such/file.toml:"), "{e}");
 }
+
+#[test]
+fn stacks_name_a_vehicle_that_exists_and_never_carry_themselves() {
+    let e = error_of(|t| {
+        t.replacen(
+            "name = \"first_stage\"\n",
+            "name = \"first_stage\"\ncarries = \"second_stag\"\n",
+            1,
+        )
+    });
+    assert!(
+        e.contains("vehicle[0].carries") && e.contains("no vehicle is named 'second_stag'"),
+        "{e}"
+    );
+    let e = error_of(|t| {
+        t.replacen(
+            "name = \"first_stage\"\n",
+            "name = \"first_stage\"\ncarries = \"second_stage\"\n",
+            1,
+        )
+        .replacen(
+            "name = \"second_stage\"\n",
+            "name = \"second_stage\"\ncarries = \"first_stage\"\n",
+            1,
+        )
+    });
+    assert!(e.contains("ends up carrying itself"), "{e}");
+    let e = error_of(|t| {
+        t.replacen(
+            "name = \"first_stage\"\n",
+            "name = \"first_stage\"\npayload_mass_kg = -1.0\n",
+            1,
+        )
+    });
+    assert!(e.contains("vehicle[0].payload_mass_kg"), "{e}");
+}

@@ -241,8 +241,11 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                 k + 1,
             );
         };
-        // Up to ten tolerances: the next iteration's correction step removes it.
-        let limit = v_corr.max(10.0);
+        // Up to ten tolerances: the next iteration's correction step removes
+        // it. From a feasible point, only up to two: cost bought with a larger
+        // violation is handed back by the next correction, and trading it
+        // back and forth is a limit cycle, not progress.
+        let limit = v_corr.max(if viol <= 1.0 { 2.0 } else { 10.0 });
         let Some((alpha, xt, et)) = tried
             .into_iter()
             .filter(|t| tr.sc.violation(&t.2.c) <= limit)

@@ -172,6 +172,36 @@ impl Builder<'_> {
             }
             vehicles.push(self.vehicle(v, &p)?);
         }
+        // Stacks: each vehicle also carries the whole mass of the one it
+        // names in `carries` (and what that one carries, and so on).
+        let carried: Vec<f64> = (0..f.vehicles.len())
+            .map(|i| {
+                let p = root().key("vehicle").index(i);
+                let mut total = 0.0;
+                let mut seen = vec![i];
+                let mut next = f.vehicles[i].carries.clone();
+                while let Some(name) = next {
+                    let Some(j) = f.vehicles.iter().position(|o| o.name == name) else {
+                        return Err(
+                            self.err(&p.key("carries"), format!("no vehicle is named '{name}'"))
+                        );
+                    };
+                    if seen.contains(&j) {
+                        return Err(self.err(
+                            &p.key("carries"),
+                            format!("vehicle '{}' ends up carrying itself", f.vehicles[i].name),
+                        ));
+                    }
+                    seen.push(j);
+                    total += vehicles[j].structure_mass_kg + vehicles[j].propellant_mass_kg;
+                    next = f.vehicles[j].carries.clone();
+                }
+                Ok(total)
+            })
+            .collect::<Result<_, _>>()?;
+        for (v, extra) in vehicles.iter_mut().zip(carried) {
+            v.structure_mass_kg += extra;
+        }
         self.check(
             !f.phases.is_empty(),
             &root(),
@@ -392,7 +422,9 @@ impl Builder<'_> {
         };
         Ok(Vehicle {
             name: v.name.clone(),
-            structure_mass_kg: self.positive(v.structure_mass_kg, &p.key("structure_mass_kg"))?,
+            // Payload rides with the structure; `carries` is added by the caller.
+            structure_mass_kg: self.positive(v.structure_mass_kg, &p.key("structure_mass_kg"))?
+                + self.non_negative(v.payload_mass_kg, &p.key("payload_mass_kg"))?,
             propellant_mass_kg: self
                 .non_negative(v.propellant_mass_kg, &p.key("propellant_mass_kg"))?,
             reference_area_m2: self

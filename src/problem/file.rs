@@ -163,10 +163,17 @@ pub struct LaunchFile {
 pub struct VehicleFile {
     /// Name the phases use.
     pub name: String,
-    /// Everything but the propellant (payload included).
+    /// Everything but the propellant, the payload and what it carries.
     pub structure_mass_kg: f64,
     /// Propellant loaded.
     pub propellant_mass_kg: f64,
+    /// Payload, carried with the structure.
+    #[serde(default)]
+    pub payload_mass_kg: f64,
+    /// The vehicle stacked on this one (the upper stages): its whole mass
+    /// (structure, payload, propellant and what it carries in turn) rides
+    /// along until a phase switches to it.
+    pub carries: Option<String>,
     /// Reference area of the coefficients.
     #[serde(default)]
     pub reference_area_m2: f64,

@@ -189,6 +189,8 @@ pub fn to_problem_file(name: &str, value: &Value) -> Result<ProblemFile, InputEr
             vehicles.push(VehicleFile {
                 name: vname.clone(),
                 structure_mass_kg: c.num(v.get("structure_mass"), &vk("structure_mass"))?,
+                payload_mass_kg: 0.0,
+                carries: None,
                 propellant_mass_kg: c
                     .num(v.get("propellant_mass"), &vk("propellant_mass"))
                     .unwrap_or(0.0),

@@ -160,9 +160,10 @@ const PLANET_FIELDS: [&str; 9] = [
     "rotation_rate_radps",
     "uniform_gravity_mps2",
 ];
-const VEHICLE_FIELDS: [&str; 3] = [
+const VEHICLE_FIELDS: [&str; 4] = [
     "structure_mass_kg",
     "propellant_mass_kg",
+    "payload_mass_kg",
     "reference_area_m2",
 ];
 const ENGINE_FIELDS: [&str; 5] = [
@@ -367,6 +368,7 @@ impl Slot {
                 match n {
                     "structure_mass_kg" => rw(&mut v.structure_mass_kg, value),
                     "propellant_mass_kg" => rw(&mut v.propellant_mass_kg, value),
+                    "payload_mass_kg" => rw(&mut v.payload_mass_kg, value),
                     _ => rw(&mut v.reference_area_m2, value),
                 }
             }
