@@ -657,23 +657,7 @@ fn plot_batch(
     group: Option<&str>,
 ) -> Result<(), InputError> {
     let (lines, _) = batch::read_lines(lines_file)?;
-    let first_input = lines
-        .iter()
-        .find_map(|l| l.value.get("inputs")?.as_object()?.keys().next().cloned());
-    let Some(x) = x.map(str::to_string).or(first_input) else {
-        return Err(InputError::Missing {
-            path: lines_file.display().to_string(),
-            message: "no case lines with inputs to plot".into(),
-        });
-    };
-    let fig = plot::batch_figure(
-        &format!("{}: {y} against {x}", stem(lines_file)),
-        &lines,
-        &x,
-        y,
-        group,
-    )
-    .map_err(plot_error)?;
+    let fig = plot::batch_figure(&stem(lines_file), &lines, x, y, group).map_err(plot_error)?;
     let name = format!("batch_{}", y.replace(['.', '/', ' '], "_"));
     wrote(&plot::write_all(&[(name, fig)], dir, formats).map_err(plot_error)?);
     Ok(())

@@ -38,16 +38,7 @@ fn max_dynamic_pressure_holds_and_binds_under_both_methods() {
 
     let capped = example(48_000.0);
     for method in [Method::Sqp, Method::Pgm] {
-        let mut settings = capped.settings.clone();
-        settings.method = method;
-        let sol = optim::solve(&capped, &settings, &mut |_| {});
-        assert_eq!(
-            sol.status,
-            Status::Converged,
-            "{}: {}",
-            method.name(),
-            sol.message
-        );
+        let sol = common::solve_converged(&capped, method);
         // The run the reports use evaluates the path constraint too: the
         // peak refined between steps, at or a little above the sampled one.
         let run = capped.run_at(&sol.x, false).unwrap();

@@ -14,32 +14,20 @@ mod common;
 
 use nalgebra::Vector3;
 use post_opt::models::planet::Planet;
-use post_opt::optim::{self, Method, Nlp, Status};
-use post_opt::problem::build::parse_toml;
+use post_opt::optim::{Method, Nlp};
 use post_opt::problem::optimize::SimNlp;
 use post_opt::sim::vars::Var;
 use post_opt::{RunOptions, RunStatus, Simulator};
 
 fn nlp() -> SimNlp {
-    let text = std::fs::read_to_string(common::repo("problems/gravity_turn.toml")).unwrap();
-    let (_, file) = parse_toml("gravity_turn.toml", &text).unwrap();
-    SimNlp::new("gravity_turn.toml", &text, &file).unwrap()
+    common::nlp_of("problems/gravity_turn.toml")
 }
 
 #[test]
 fn both_methods_target_burnout_altitude_flight_path_angle_and_inclination() {
     let nlp = nlp();
     for method in [Method::Sqp, Method::Pgm] {
-        let mut settings = nlp.settings.clone();
-        settings.method = method;
-        let sol = optim::solve(&nlp, &settings, &mut |_| {});
-        assert_eq!(
-            sol.status,
-            Status::Converged,
-            "{}: {}",
-            method.name(),
-            sol.message
-        );
+        let sol = common::solve_converged(&nlp, method);
         let run = nlp.run_at(&sol.x, false).unwrap();
         assert_eq!(run.status, RunStatus::Completed);
         let f = run.final_state().unwrap();

@@ -13,18 +13,14 @@
 mod common;
 
 use post_opt::models::planet::Planet;
-use post_opt::optim::{self, Method, Status};
-use post_opt::problem::build::parse_toml;
-use post_opt::problem::optimize::SimNlp;
+use post_opt::optim::Method;
 use post_opt::sim::vars::Var;
 
 const G0: f64 = 9.80665;
 
 #[test]
 fn both_methods_reach_the_orbit_on_a_propellant_budget_between_the_impulsive_bounds() {
-    let text = std::fs::read_to_string(common::repo("problems/two_burn_transfer.toml")).unwrap();
-    let (_, file) = parse_toml("two_burn_transfer.toml", &text).unwrap();
-    let nlp = SimNlp::new("two_burn_transfer.toml", &text, &file).unwrap();
+    let nlp = common::nlp_of("problems/two_burn_transfer.toml");
 
     // Impulsive budget from the parking perigee (185 km, 7,813.8 m/s).
     let earth = Planet::spherical();
@@ -47,16 +43,7 @@ fn both_methods_reach_the_orbit_on_a_propellant_budget_between_the_impulsive_bou
     let m_turn_at_apogee = m0 * (-(dv1 + dv2_turn) / c).exp();
 
     for method in [Method::Sqp, Method::Pgm] {
-        let mut settings = nlp.settings.clone();
-        settings.method = method;
-        let sol = optim::solve(&nlp, &settings, &mut |_| {});
-        assert_eq!(
-            sol.status,
-            Status::Converged,
-            "{}: {}",
-            method.name(),
-            sol.message
-        );
+        let sol = common::solve_converged(&nlp, method);
         let run = nlp.run_at(&sol.x, false).unwrap();
         let f = run.final_state().unwrap();
         assert!((f.get(Var::ApogeeAltitude) - 1500e3).abs() <= 100.0);

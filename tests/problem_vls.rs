@@ -20,9 +20,7 @@
 
 mod common;
 
-use post_opt::optim::{self, Method, Status};
-use post_opt::problem::build::parse_toml;
-use post_opt::problem::optimize::SimNlp;
+use post_opt::optim::{self, Method};
 use post_opt::sim::vars::Var;
 use post_opt::sim::{Run, TrajectoryPoint};
 
@@ -38,11 +36,8 @@ fn trapezoid(run: &Run, f: impl Fn(&TrajectoryPoint) -> f64) -> f64 {
 
 #[test]
 fn vls_alfa_payload_and_its_delta_v_budget() {
-    let text = std::fs::read_to_string(common::repo("problems/vls_alfa.toml")).unwrap();
-    let (_, file) = parse_toml("vls_alfa.toml", &text).unwrap();
-    let nlp = SimNlp::new("vls_alfa.toml", &text, &file).unwrap();
-    let sol = optim::solve(&nlp, &nlp.settings, &mut |_| {});
-    assert_eq!(sol.status, Status::Converged, "{}", sol.message);
+    let nlp = common::nlp_of("problems/vls_alfa.toml");
+    let sol = common::solve_converged(&nlp, Method::Sqp);
     let payload = sol.x[4];
     assert!(payload > 150.0 && payload < 600.0, "{payload}");
     let run = nlp.run_at(&sol.x, true).unwrap();

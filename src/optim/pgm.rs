@@ -182,13 +182,17 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         } else {
             &[0.0, 0.5, 1.0, 2.0]
         };
-        for &a in alphas {
+        // Flies the trial at α; a failed simulation is no trial.
+        let attempt = |a: f64, tr: &mut Tracker, tried: &mut Vec<(f64, Vec<f64>, super::Eval)>| {
             let xt = trial(a);
             tr.evaluations += 1;
             if let Ok(et) = tr.sc.eval(&xt) {
                 tr.offer(&xt, &et);
                 tried.push((a, xt, et));
             }
+        };
+        for &a in alphas {
+            attempt(a, &mut tr, &mut tried);
         }
         if !targeting && tried.len() == 4 {
             // Minimum of the quadratic through α = 0, 1, 2 in cost.
@@ -197,12 +201,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             if curv > 0.0 {
                 let a = (0.5 * (3.0 * f0 - 4.0 * f1 + f2) / curv).clamp(0.0, 4.0);
                 if ![0.0, 0.5, 1.0, 2.0].contains(&a) {
-                    let xt = trial(a);
-                    tr.evaluations += 1;
-                    if let Ok(et) = tr.sc.eval(&xt) {
-                        tr.offer(&xt, &et);
-                        tried.push((a, xt, et));
-                    }
+                    attempt(a, &mut tr, &mut tried);
                 }
             }
         }
@@ -216,14 +215,9 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             };
             if tried[0].0 == 0.0 && !tried.iter().any(|t| better(t, &tr)) {
                 for a in [0.1, 0.01, 0.001] {
-                    let xt = trial(a);
-                    tr.evaluations += 1;
-                    if let Ok(et) = tr.sc.eval(&xt) {
-                        tr.offer(&xt, &et);
-                        tried.push((a, xt, et));
-                        if tried.last().is_some_and(|t| better(t, &tr)) {
-                            break;
-                        }
+                    attempt(a, &mut tr, &mut tried);
+                    if tried.last().is_some_and(|t| better(t, &tr)) {
+                        break;
                     }
                 }
             }

@@ -5,7 +5,6 @@
 
 pub mod figure;
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde_json::Value;
@@ -317,45 +316,62 @@ pub fn batch_value(line: &Value, key: &str) -> Option<f64> {
         })
 }
 
+/// The input paths of the batch (from its first line that has them).
+fn batch_inputs(lines: &[CaseLine]) -> Vec<String> {
+    lines
+        .iter()
+        .find_map(|l| l.value.get("inputs")?.as_object())
+        .map(|m| m.keys().cloned().collect())
+        .unwrap_or_default()
+}
+
 /// The keys a batch figure can use, for error messages.
 fn batch_keys(lines: &[CaseLine]) -> String {
-    let mut keys: Vec<String> = vec![];
-    if let Some(l) = lines.iter().find(|l| l.value.get("final").is_some()) {
-        let v = &l.value;
-        if let Some(m) = v.get("inputs").and_then(Value::as_object) {
-            keys.extend(m.keys().cloned());
-        }
+    let mut keys = batch_inputs(lines);
+    keys.extend(
+        [
+            "objective",
+            "iterations",
+            "simulations",
+            "max_constraint_violation",
+            "wall_time_s",
+        ]
+        .map(String::from),
+    );
+    if let Some(vars) = lines
+        .iter()
+        .find_map(|l| l.value.get("variables")?.as_array())
+    {
         keys.extend(
-            [
-                "objective",
-                "iterations",
-                "simulations",
-                "max_constraint_violation",
-                "wall_time_s",
-            ]
-            .map(String::from),
+            vars.iter()
+                .filter_map(|x| x.get("name").and_then(Value::as_str).map(String::from)),
         );
-        if let Some(vars) = v.get("variables").and_then(Value::as_array) {
-            keys.extend(
-                vars.iter()
-                    .filter_map(|x| x.get("name").and_then(Value::as_str).map(String::from)),
-            );
-        }
-        keys.push("final.<state variable>".into());
     }
+    keys.push("final.<state variable>".into());
     keys.join(", ")
 }
 
-/// One batch output `y` against an input `x`, one curve per value of
-/// `group` (default: the other input when there are exactly two); cases
-/// that did not converge are crosses.
+/// One batch output `y` against an input `x` (default: the first input),
+/// one curve per value of `group` (default: the other input when there are
+/// exactly two); cases that did not converge are crosses. Titled
+/// "`name`: y against x".
 pub fn batch_figure(
-    title: &str,
+    name: &str,
     lines: &[CaseLine],
-    x: &str,
+    x: Option<&str>,
     y: &str,
     group: Option<&str>,
 ) -> Result<Figure, PlotError> {
+    let inputs = batch_inputs(lines);
+    let Some(x) = x.or(inputs.first().map(String::as_str)) else {
+        return Err(PlotError::Empty("no case lines with inputs to plot".into()));
+    };
+    let x_name = x.strip_prefix("inputs.").unwrap_or(x);
+    let group = group.or(match inputs.as_slice() {
+        [a, b] if a == x_name => Some(b.as_str()),
+        [a, b] if b == x_name => Some(a.as_str()),
+        _ => None,
+    });
     for key in [Some(x), Some(y), group].into_iter().flatten() {
         if !lines.iter().any(|l| batch_value(&l.value, key).is_some()) {
             return Err(PlotError::Key {
@@ -364,30 +380,8 @@ pub fn batch_figure(
             });
         }
     }
-    let default_group;
-    let group = match group {
-        Some(g) => Some(g),
-        None => {
-            let inputs: Vec<String> = lines
-                .first()
-                .and_then(|l| {
-                    l.value
-                        .get("inputs")?
-                        .as_object()
-                        .map(|m| m.keys().cloned().collect())
-                })
-                .unwrap_or_default();
-            let x_name = x.strip_prefix("inputs.").unwrap_or(x);
-            default_group = inputs.into_iter().find(|k| k != x_name);
-            let two = lines
-                .first()
-                .and_then(|l| l.value.get("inputs")?.as_object().map(|m| m.len() == 2))
-                .unwrap_or(false);
-            if two { default_group.as_deref() } else { None }
-        }
-    };
-    // Curves keyed by the group value's bits (ordered by value below).
-    let mut curves: BTreeMap<i64, (f64, Vec<(f64, f64)>)> = BTreeMap::new();
+    // One curve per group value, in the order of the values.
+    let mut curves: Vec<(f64, Vec<(f64, f64)>)> = vec![];
     let mut failed = vec![];
     for l in lines {
         let (Some(xv), Some(yv)) = (batch_value(&l.value, x), batch_value(&l.value, y)) else {
@@ -400,13 +394,14 @@ pub fn batch_figure(
         let g = group
             .and_then(|g| batch_value(&l.value, g))
             .unwrap_or(f64::NAN);
-        // Total order on f64 keys that sorts numerically.
-        let bits = g.to_bits() as i64;
-        let key = bits ^ (((bits >> 63) as u64) >> 1) as i64;
-        curves.entry(key).or_insert((g, vec![])).1.push((xv, yv));
+        match curves.iter_mut().find(|c| c.0.to_bits() == g.to_bits()) {
+            Some(c) => c.1.push((xv, yv)),
+            None => curves.push((g, vec![(xv, yv)])),
+        }
     }
+    curves.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut series: Vec<Series> = curves
-        .into_values()
+        .into_iter()
         .map(|(g, mut pts)| {
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
             Series {
@@ -432,7 +427,7 @@ pub fn batch_figure(
         )));
     }
     Ok(Figure {
-        title: title.into(),
+        title: format!("{name}: {y} against {x}"),
         x_label: x.into(),
         panels: vec![Panel {
             y_label: y.into(),

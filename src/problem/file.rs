@@ -365,8 +365,8 @@ pub struct EndFile {
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum DirectionFile {
-    #[default]
     /// Either way.
+    #[default]
     Any,
     /// Only while increasing.
     Increasing,

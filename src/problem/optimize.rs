@@ -33,13 +33,13 @@ pub struct OptimizeFile {
     pub fd_step: Option<f64>,
     /// Largest scaled change of a variable per iteration.
     pub max_step: Option<f64>,
-    #[serde(default, rename = "variable")]
     /// `[[optimize.variable]]` entries.
+    #[serde(default, rename = "variable")]
     pub variables: Vec<VariableFile>,
     /// `[optimize.objective]`; absent for targeting.
     pub objective: Option<ObjectiveFile>,
-    #[serde(default, rename = "constraint")]
     /// `[[optimize.constraint]]` entries.
+    #[serde(default, rename = "constraint")]
     pub constraints: Vec<ConstraintFile>,
 }
 
@@ -61,8 +61,8 @@ pub struct VariableFile {
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum Sense {
-    #[default]
     /// Smaller is better.
+    #[default]
     Minimize,
     /// Larger is better.
     Maximize,
@@ -76,8 +76,8 @@ pub struct ObjectiveFile {
     pub variable: String,
     /// Phase at whose end it is taken (default: the final state).
     pub phase: Option<String>,
-    #[serde(default)]
     /// Minimize or maximize.
+    #[serde(default)]
     pub sense: Sense,
     /// Typical size of its changes (default: its initial value).
     pub scale: Option<f64>,

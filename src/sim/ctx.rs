@@ -145,10 +145,9 @@ impl Ctx {
         let w = p.rotation_rate_radps;
         let (s, c) = (w * t).sin_cos();
         let r = &self.r;
-        self.r_fixed = Vector3::new(c * r.x + s * r.y, -s * r.x + c * r.y, r.z);
+        self.r_fixed = to_fixed((s, c), r);
         self.v_rel = Vector3::new(self.v.x + w * r.y, self.v.y - w * r.x, self.v.z);
-        let vr = &self.v_rel;
-        self.v_fixed = Vector3::new(c * vr.x + s * vr.y, -s * vr.x + c * vr.y, vr.z);
+        self.v_fixed = to_fixed((s, c), &self.v_rel);
         let (lat, alt) = p.geodetic(&self.r_fixed);
         self.latitude = lat;
         self.altitude_m = alt;
@@ -369,12 +368,7 @@ impl Ctx {
             Var::GeopotentialAltitude => self.geopotential_m,
             Var::Latitude => self.latitude,
             Var::Longitude => self.longitude,
-            Var::Downrange => {
-                let u = self.r_fixed / self.r_fixed.norm();
-                let s = u.cross(&env.launch_site_unit).norm();
-                let c = u.dot(&env.launch_site_unit);
-                s.atan2(c) * env.planet.equatorial_radius_m
-            }
+            Var::Downrange => ground_range(env, &self.r_fixed),
             Var::FlightPathInertial => fpa(&self.v),
             Var::HeadingInertial => heading(&self.v),
             Var::FlightPathRelative => fpa(&self.v_rel),
@@ -445,17 +439,9 @@ impl Ctx {
         let Some((pos, tof)) = orbit::impact(&self.r, &self.v, p.mu_m3ps2, surface) else {
             return [f64::NAN; 4];
         };
-        let (s, c) = (p.rotation_rate_radps * (self.t + tof)).sin_cos();
-        let fixed = Vector3::new(c * pos.x + s * pos.y, -s * pos.x + c * pos.y, pos.z);
+        let fixed = to_fixed((p.rotation_rate_radps * (self.t + tof)).sin_cos(), &pos);
         let (lat, _) = p.geodetic(&fixed);
-        let lon = fixed.y.atan2(fixed.x);
-        let u = fixed / fixed.norm();
-        let range = u
-            .cross(&env.launch_site_unit)
-            .norm()
-            .atan2(u.dot(&env.launch_site_unit))
-            * p.equatorial_radius_m;
-        [lat, lon, range, tof]
+        [lat, fixed.y.atan2(fixed.x), ground_range(env, &fixed), tof]
     }
 
     /// All catalogue values (SI), in [`Var::ALL`] order.
@@ -483,4 +469,19 @@ impl Ctx {
         }
         out
     }
+}
+
+/// Inertial components to planet-fixed ones, the planet turned by an angle
+/// whose (sin, cos) is `sc` about the z axis.
+fn to_fixed((s, c): (f64, f64), v: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z)
+}
+
+/// Great-circle ground range from the launch site to a planet-fixed
+/// position (equatorial radius).
+fn ground_range(env: &Env, fixed: &Vector3<f64>) -> f64 {
+    let u = fixed / fixed.norm();
+    let s = u.cross(&env.launch_site_unit).norm();
+    let c = u.dot(&env.launch_site_unit);
+    s.atan2(c) * env.planet.equatorial_radius_m
 }

@@ -161,8 +161,8 @@ mod tests {
 
     #[test]
     fn impact_of_a_ballistic_arc_is_where_and_when_it_lands() {
-        // A symmetric arc: launched from the surface at 45°, it lands at the
-        // mirror point; the time agrees with a step-by-step integration.
+        // A ballistic arc launched from the surface at 45°: the impact point
+        // and time agree with a step-by-step RK4 integration to the surface.
         let mu: f64 = 3.986004418e14;
         let big_r = 6.378e6;
         let (speed, gamma) = (3000.0, 45f64.to_radians());
@@ -184,9 +184,8 @@ mod tests {
         }
         assert!((t - tof).abs() < 0.02, "{t} vs {tof}");
         assert!((r - pos).norm() < 50.0, "{}", (r - pos).norm());
-        // Symmetric: the range angle is twice the angle to the apex.
-        let range = pos.y.atan2(pos.x);
-        assert!(range > 0.0);
+        // Downrange (+y), not behind the start.
+        assert!(pos.y > 0.0);
         // In orbit above the surface: no impact; below it: at once.
         let vc = (mu / (big_r + 3e5)).sqrt();
         assert!(
