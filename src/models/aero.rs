@@ -154,16 +154,17 @@ impl Coefficients {
         }
     }
 
-    /// (C_A, C_N, C_Y, C_D, C_L) at angle of attack `alpha_rad`; `segments`
+    /// (C_A, C_N, C_Y, C_D, C_L) at an angle of attack of sine and cosine
+    /// `alpha_sin_cos`; `segments`
     /// holds every axis of the three tables in order (see [`Table::eval_in`]).
     #[inline]
     pub fn body(
         &self,
-        alpha_rad: f64,
+        alpha_sin_cos: (f64, f64),
         value_of: impl Fn(Var) -> f64 + Copy,
         segments: Option<&[usize]>,
     ) -> [f64; 5] {
-        let (sa, ca_) = alpha_rad.sin_cos();
+        let (sa, ca_) = alpha_sin_cos;
         let [t0, t1, t2] = self.tables();
         let (n0, n1) = (t0.axes.len(), t1.axes.len());
         let (s0, s1, s2) = match segments {

@@ -157,6 +157,17 @@ impl Planet {
         }
     }
 
+    /// Height above the spheroid (m) of a planet-fixed position (as
+    /// [`Planet::geodetic`], without the latitude on a sphere).
+    #[inline]
+    pub fn altitude(&self, p_m: &Vector3<f64>) -> f64 {
+        if self.equatorial_radius_m == self.polar_radius_m {
+            p_m.norm() - self.equatorial_radius_m
+        } else {
+            self.geodetic(p_m).1
+        }
+    }
+
     /// Geodetic latitude (rad) and height above the spheroid (m) of a planet-fixed
     /// position. Closed form (Heikkinen 1982), exact to rounding and smooth.
     pub fn geodetic(&self, p_m: &Vector3<f64>) -> (f64, f64) {
@@ -259,6 +270,18 @@ mod tests {
             let (lat2, h2) = p.geodetic(&fixed);
             assert!((lat2 - lat).abs() < 1e-12, "{lat_deg}");
             assert!((h2 - h).abs() < 1e-6, "{lat_deg}: {h2} vs {h}");
+        }
+    }
+
+    #[test]
+    fn altitude_is_the_geodetic_height() {
+        for p in [Planet::spherical(), Planet::fisher_1960()] {
+            for &(lat_deg, h) in &[(0.0, 10.0), (28.5, 92_600.0), (-63.0, 400e3)] {
+                let r = p.geodetic_to_fixed(f64::to_radians(lat_deg), 1.3, h);
+                let (_, h_geodetic) = p.geodetic(&r);
+                assert!((p.altitude(&r) - h).abs() < 1e-6, "{lat_deg} {h}");
+                assert!((p.altitude(&r) - h_geodetic).abs() < 1e-6);
+            }
         }
     }
 

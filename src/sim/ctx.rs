@@ -54,6 +54,9 @@ pub struct PhaseRt<'a> {
     pub frozen: bool,
     /// Segment of every aerodynamic-table axis (see `Coefficients::axes`).
     pub segments: Vec<usize>,
+    /// Per axis: the first axis with the same variable and breakpoints (the
+    /// axis itself unless it duplicates an earlier one).
+    pub axis_primary: &'a [usize],
     /// Autothrottle holding the acceleration limit (else at the commanded throttle).
     pub limiting: bool,
 }
@@ -84,10 +87,6 @@ pub struct Ctx {
     pub v_rel: Vector3<f64>,
     /// Velocity relative to the air, inertial components.
     pub v_air: Vector3<f64>,
-    /// Geodetic latitude (rad).
-    pub latitude: f64,
-    /// Longitude (rad).
-    pub longitude: f64,
     /// Geodetic altitude.
     pub altitude_m: f64,
     /// Geopotential altitude.
@@ -108,10 +107,15 @@ pub struct Ctx {
     pub euler: [f64; 3],
     /// Angle of attack (rad).
     pub alpha: f64,
-    /// Sideslip (rad).
-    pub sideslip: f64,
-    /// Bank angle (rad).
-    pub bank: f64,
+    /// Its sine and cosine.
+    pub alpha_sin_cos: (f64, f64),
+    /// Sideslip (rad), when steered by aerodynamic angles (`aero_steered`).
+    sideslip: f64,
+    /// Bank angle (rad), when steered by aerodynamic angles.
+    bank: f64,
+    /// Steered by aerodynamic angles (else Euler angles: sideslip and bank
+    /// are found from the attitude when asked for).
+    aero_steered: bool,
     /// C_A, C_N, C_Y, C_D, C_L.
     pub coeffs: [f64; 5],
     /// Aerodynamic force, body axes.
@@ -148,10 +152,8 @@ impl Ctx {
         self.r_fixed = to_fixed((s, c), r);
         self.v_rel = Vector3::new(self.v.x + w * r.y, self.v.y - w * r.x, self.v.z);
         self.v_fixed = to_fixed((s, c), &self.v_rel);
-        let (lat, alt) = p.geodetic(&self.r_fixed);
-        self.latitude = lat;
+        let alt = p.altitude(&self.r_fixed);
         self.altitude_m = alt;
-        self.longitude = self.r_fixed.y.atan2(self.r_fixed.x);
         let ra = p.mean_radius_m();
         self.geopotential_m = ra * alt / (ra + alt);
         self.gravity = p.gravity(&self.r);
@@ -159,7 +161,7 @@ impl Ctx {
         self.v_air = match &env.wind {
             Wind::None => self.v_rel,
             Wind::Constant { north_east_up_mps } => {
-                self.v_rel - self.wind_inertial(*north_east_up_mps, s, c)
+                self.v_rel - self.wind_inertial(env, *north_east_up_mps, s, c)
             }
             Wind::Table {
                 altitude_m,
@@ -175,7 +177,7 @@ impl Ctx {
                         v[i] + wt * (v[i + 1] - v[i])
                     }
                 };
-                self.v_rel - self.wind_inertial([f(north_mps), f(east_mps), f(up_mps)], s, c)
+                self.v_rel - self.wind_inertial(env, [f(north_mps), f(east_mps), f(up_mps)], s, c)
             }
         };
         self.airspeed = self.v_air.norm();
@@ -188,11 +190,49 @@ impl Ctx {
         self.level = Some(Level::State);
     }
 
-    fn wind_inertial(&self, neu: [f64; 3], s: f64, c: f64) -> Vector3<f64> {
-        let (n, e, u) = Planet::ned_axes(self.latitude, self.longitude);
+    fn wind_inertial(&self, env: &Env, neu: [f64; 3], s: f64, c: f64) -> Vector3<f64> {
+        let (n, e, u) = Planet::ned_axes(self.latitude(env), self.longitude());
         let f = n * neu[0] + e * neu[1] + u * neu[2];
         // planet-fixed → inertial: rotate by +ωt
         Vector3::new(c * f.x - s * f.y, s * f.x + c * f.y, f.z)
+    }
+
+    /// Geodetic latitude (rad).
+    fn latitude(&self, env: &Env) -> f64 {
+        env.planet.geodetic(&self.r_fixed).0
+    }
+
+    /// Longitude (rad).
+    fn longitude(&self) -> f64 {
+        self.r_fixed.y.atan2(self.r_fixed.x)
+    }
+
+    /// Sideslip and bank (rad) of the steered attitude: given by aerodynamic
+    /// steering, else found from the body axes and the air-relative velocity.
+    pub fn sideslip_bank(&self) -> (f64, f64) {
+        if self.aero_steered {
+            return (self.sideslip, self.bank);
+        }
+        let (v_hat, sideslip) = if self.airspeed > 1e-9 {
+            let vb = self.body * self.v_air;
+            let sideslip = (vb.y / self.airspeed).clamp(-1.0, 1.0).asin();
+            (self.v_air / self.airspeed, sideslip)
+        } else {
+            (self.resting_direction(), 0.0)
+        };
+        let (y0, z0) = steering::wind_reference(&v_hat, &self.up());
+        let yb = Vector3::new(self.body[(1, 0)], self.body[(1, 1)], self.body[(1, 2)]);
+        let yw = yb - v_hat * sideslip.sin();
+        (sideslip, yw.dot(&z0).atan2(yw.dot(&y0)))
+    }
+
+    /// Reference direction without airspeed: the inertial velocity, else up.
+    fn resting_direction(&self) -> Vector3<f64> {
+        if self.v.norm() > 1e-9 {
+            self.v / self.v.norm()
+        } else {
+            self.up()
+        }
     }
 
     /// Local geocentric up (inertial).
@@ -205,41 +245,37 @@ impl Ctx {
         let a0 = ph.polys[0].eval_rad(self.value(ph.polys[0].var, env));
         let a1 = ph.polys[1].eval_rad(self.value(ph.polys[1].var, env));
         let a2 = ph.polys[2].eval_rad(self.value(ph.polys[2].var, env));
-        let up = self.up();
-        let v_hat = if self.airspeed > 1e-9 {
-            self.v_air / self.airspeed
-        } else if self.v.norm() > 1e-9 {
-            self.v / self.v.norm()
-        } else {
-            up
-        };
         match ph.mode {
             SteeringMode::Euler => {
                 let bl = steering::body_from_launch(a0, a1, a2);
                 self.body = bl * env.launch_axes;
                 self.euler = [a0, a1, a2];
+                self.aero_steered = false;
                 let vb = self.body * self.v_air;
-                if self.airspeed > 1e-9 {
-                    self.alpha = vb.z.atan2(vb.x);
-                    self.sideslip = (vb.y / self.airspeed).clamp(-1.0, 1.0).asin();
+                let n = vb.x.hypot(vb.z);
+                (self.alpha, self.alpha_sin_cos) = if self.airspeed > 1e-9 && n > 0.0 {
+                    (vb.z.atan2(vb.x), (vb.z / n, vb.x / n))
                 } else {
-                    self.alpha = 0.0;
-                    self.sideslip = 0.0;
-                }
-                let (y0, z0) = steering::wind_reference(&v_hat, &up);
-                let yb = Vector3::new(self.body[(1, 0)], self.body[(1, 1)], self.body[(1, 2)]);
-                let yw = yb - v_hat * self.sideslip.sin();
-                self.bank = yw.dot(&z0).atan2(yw.dot(&y0));
+                    (0.0, (0.0, 1.0))
+                };
             }
             SteeringMode::Aerodynamic => {
+                let up = self.up();
+                let v_hat = if self.airspeed > 1e-9 {
+                    self.v_air / self.airspeed
+                } else {
+                    self.resting_direction()
+                };
                 let [xb, yb, zb] = steering::body_from_aero_angles(&v_hat, &up, a0, a1, a2);
                 self.body = Matrix3::from_rows(&[xb.transpose(), yb.transpose(), zb.transpose()]);
                 let bl = self.body * env.launch_axes.transpose();
                 let (r, y, p) = steering::euler_from_body_launch(&bl);
                 self.euler = [r, y, p];
                 self.alpha = a0;
+                self.alpha_sin_cos = a0.sin_cos();
                 self.sideslip = a1;
                 self.bank = a2;
+                self.aero_steered = true;
             }
         }
         self.level = Some(Level::Attitude);
@@ -256,7 +292,7 @@ impl Ctx {
         let coeffs = {
             let me = &*self;
             veh.aero
-                .body(self.alpha, |var| me.value(var, env), segments)
+                .body(self.alpha_sin_cos, |var| me.value(var, env), segments)
         };
         self.coeffs = coeffs;
         let qs = self.q_pa * veh.reference_area_m2;
@@ -366,8 +402,8 @@ impl Ctx {
             Var::VelocityAtmosphereNorm => self.airspeed,
             Var::Altitude => self.altitude_m,
             Var::GeopotentialAltitude => self.geopotential_m,
-            Var::Latitude => self.latitude,
-            Var::Longitude => self.longitude,
+            Var::Latitude => self.latitude(env),
+            Var::Longitude => self.longitude(),
             Var::Downrange => ground_range(env, &self.r_fixed),
             Var::FlightPathInertial => fpa(&self.v),
             Var::HeadingInertial => heading(&self.v),
@@ -402,8 +438,8 @@ impl Ctx {
             Var::Yaw => self.euler[1],
             Var::Pitch => self.euler[2],
             Var::AlphaDeg => self.alpha,
-            Var::Sideslip => self.sideslip,
-            Var::Bank => self.bank,
+            Var::Sideslip => self.sideslip_bank().0,
+            Var::Bank => self.sideslip_bank().1,
             Var::Ca => self.coeffs[0],
             Var::Cn => self.coeffs[1],
             Var::Cy => self.coeffs[2],

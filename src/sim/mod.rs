@@ -241,6 +241,10 @@ pub struct Simulator {
     problem: Problem,
     env: Env,
     propulsion: Vec<PropulsionSet>,
+    /// Per vehicle, per table axis: the first axis with the same variable and
+    /// breakpoints (its segment always equals that one's, so only the first
+    /// is watched for switches).
+    axis_primary: Vec<Vec<usize>>,
     y0: Y,
 }
 
@@ -287,6 +291,16 @@ impl Simulator {
             .iter()
             .map(|v| PropulsionSet::new(&v.engines))
             .collect();
+        let axis_primary = problem
+            .vehicles
+            .iter()
+            .map(|v| {
+                let axes: Vec<_> = v.aero.axes().collect();
+                (0..axes.len())
+                    .map(|k| axes.iter().position(|a| *a == axes[k]).unwrap_or(k))
+                    .collect()
+            })
+            .collect();
         let prop0 = problem
             .phases
             .first()
@@ -297,6 +311,7 @@ impl Simulator {
             problem,
             env,
             propulsion,
+            axis_primary,
             y0,
         }
     }
@@ -326,8 +341,12 @@ impl Simulator {
             let mut k = Ctx::default();
             k.kinematics(&self.env, vehicle.structure_mass_kg, t, 0.0, &y);
             let prev_angles = match phase.steering.mode {
+                _ if pi == 0 => [0.0; 3],
                 steering::SteeringMode::Euler => prev.euler,
-                steering::SteeringMode::Aerodynamic => [prev.alpha, prev.sideslip, prev.bank],
+                steering::SteeringMode::Aerodynamic => {
+                    let (sideslip, bank) = prev.sideslip_bank();
+                    [prev.alpha, sideslip, bank]
+                }
             };
             let polys: [ResolvedPoly; 3] = std::array::from_fn(|i| {
                 let a = &phase.steering.angles[i];
@@ -355,6 +374,7 @@ impl Simulator {
                 integrator: phase.integrator,
                 frozen: false,
                 segments: vec![0; vehicle.aero.axes().count()],
+                axis_primary: &self.axis_primary[phase.vehicle],
                 limiting: false,
             };
             let (outcome, end) = self.fly_phase(pi, &mut ph, t, y, &mut run, opts)?;
@@ -494,7 +514,8 @@ impl Simulator {
     /// switching function turning positive.
     fn switches(&self, ph: &PhaseRt, next: &Point, out: &mut Vec<Ev>) {
         out.clear();
-        for (k, (seg, axis)) in ph.segments.iter().zip(ph.vehicle.aero.axes()).enumerate() {
+        let axes = ph.segments.iter().zip(ph.vehicle.aero.axes());
+        for (k, (seg, axis)) in axes.enumerate().filter(|(k, _)| ph.axis_primary[*k] == *k) {
             let xs = &axis.breakpoints;
             let now = crate::models::aero::segment(xs, next.ctx.value(axis.var, &self.env));
             if now != *seg {
@@ -863,7 +884,8 @@ impl Simulator {
             return None;
         }
         let mut found: Option<(Ev, Point, f64)> = None;
-        for (k, (seg, axis)) in ph.segments.iter().zip(ph.vehicle.aero.axes()).enumerate() {
+        let axes = ph.segments.iter().zip(ph.vehicle.aero.axes());
+        for (k, (seg, axis)) in axes.enumerate().filter(|(k, _)| ph.axis_primary[*k] == *k) {
             let xs = &axis.breakpoints;
             let v0 = cur.ctx.value(axis.var, &self.env);
             let v1 = end.ctx.value(axis.var, &self.env);

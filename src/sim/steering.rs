@@ -95,8 +95,10 @@ impl ResolvedPoly {
 /// applied pitch (about y_L) first, then yaw (about z), then roll (about x_B).
 /// With roll = yaw = 0: x_B = cos θ x_L − sin θ z_L.
 pub fn body_from_launch(roll: f64, yaw: f64, pitch: f64) -> Matrix3<f64> {
-    let (sf, cf) = roll.sin_cos();
-    let (sp, cp) = yaw.sin_cos();
+    // Roll and yaw are usually zero: skip their trigonometry.
+    let sin_cos = |a: f64| if a == 0.0 { (0.0, 1.0) } else { a.sin_cos() };
+    let (sf, cf) = sin_cos(roll);
+    let (sp, cp) = sin_cos(yaw);
     let (st, ct) = pitch.sin_cos();
     let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cf, sf, 0.0, -sf, cf);
     let rz = Matrix3::new(cp, sp, 0.0, -sp, cp, 0.0, 0.0, 0.0, 1.0);
