@@ -154,9 +154,9 @@ impl Coefficients {
         }
     }
 
-    /// (C_A, C_N, C_Y, C_D, C_L) at an angle of attack of sine and cosine
-    /// `alpha_sin_cos`; `segments`
-    /// holds every axis of the three tables in order (see [`Table::eval_in`]).
+    /// (C_A, C_N, C_Y, C_D, C_L) at the angle of attack whose sine and cosine
+    /// are `alpha_sin_cos`; `segments` holds every axis of the three tables
+    /// in order (see [`Table::eval_in`]).
     #[inline]
     pub fn body(
         &self,
