@@ -109,13 +109,9 @@ pub struct Ctx {
     pub alpha: f64,
     /// Its sine and cosine.
     pub alpha_sin_cos: (f64, f64),
-    /// Sideslip (rad), when steered by aerodynamic angles (`aero_steered`).
-    sideslip: f64,
-    /// Bank angle (rad), when steered by aerodynamic angles.
-    bank: f64,
-    /// Steered by aerodynamic angles (else Euler angles: sideslip and bank
-    /// are found from the attitude when asked for).
-    aero_steered: bool,
+    /// Sideslip and bank (rad) when steered by aerodynamic angles; under
+    /// Euler steering (None) they are found from the attitude when asked for.
+    steered_sideslip_bank: Option<(f64, f64)>,
     /// C_A, C_N, C_Y, C_D, C_L.
     pub coeffs: [f64; 5],
     /// Aerodynamic force, body axes.
@@ -210,8 +206,8 @@ impl Ctx {
     /// Sideslip and bank (rad) of the steered attitude: given by aerodynamic
     /// steering, else found from the body axes and the air-relative velocity.
     pub fn sideslip_bank(&self) -> (f64, f64) {
-        if self.aero_steered {
-            return (self.sideslip, self.bank);
+        if let Some(angles) = self.steered_sideslip_bank {
+            return angles;
         }
         let (v_hat, sideslip) = if self.airspeed > 1e-9 {
             let vb = self.body * self.v_air;
@@ -250,7 +246,7 @@ impl Ctx {
                 let bl = steering::body_from_launch(a0, a1, a2);
                 self.body = bl * env.launch_axes;
                 self.euler = [a0, a1, a2];
-                self.aero_steered = false;
+                self.steered_sideslip_bank = None;
                 let vb = self.body * self.v_air;
                 let n = vb.x.hypot(vb.z);
                 (self.alpha, self.alpha_sin_cos) = if self.airspeed > 1e-9 && n > 0.0 {
@@ -273,9 +269,7 @@ impl Ctx {
                 self.euler = [r, y, p];
                 self.alpha = a0;
                 self.alpha_sin_cos = a0.sin_cos();
-                self.sideslip = a1;
-                self.bank = a2;
-                self.aero_steered = true;
+                self.steered_sideslip_bank = Some((a1, a2));
             }
         }
         self.level = Some(Level::Attitude);

@@ -231,6 +231,15 @@ fn crossed(g0: f64, g1: f64, dir: Direction) -> bool {
     }
 }
 
+/// The table axes watched for segment switches (each distinct axis once),
+/// with their index and held segment.
+fn watched_axes<'a>(
+    ph: &'a PhaseRt,
+) -> impl Iterator<Item = (usize, (&'a usize, &'a crate::models::aero::Axis))> {
+    let axes = ph.segments.iter().zip(ph.vehicle.aero.axes());
+    axes.enumerate().filter(|(k, _)| ph.axis_primary[*k] == *k)
+}
+
 fn is_time(var: Var) -> bool {
     matches!(var, Var::Time | Var::TimeSincePhase)
 }
@@ -331,7 +340,7 @@ impl Simulator {
         };
         let mut t = 0.0;
         let mut y = self.y0;
-        let mut prev = Ctx::default();
+        let mut prev: Option<Ctx> = None;
         for (pi, phase) in self.problem.phases.iter().enumerate() {
             let vehicle = &self.problem.vehicles[phase.vehicle];
             if pi == 0 || phase.reload_propellant {
@@ -340,12 +349,12 @@ impl Simulator {
             // Resolve c0 of each angle for continuity with the previous phase.
             let mut k = Ctx::default();
             k.kinematics(&self.env, vehicle.structure_mass_kg, t, 0.0, &y);
-            let prev_angles = match phase.steering.mode {
-                _ if pi == 0 => [0.0; 3],
-                steering::SteeringMode::Euler => prev.euler,
-                steering::SteeringMode::Aerodynamic => {
-                    let (sideslip, bank) = prev.sideslip_bank();
-                    [prev.alpha, sideslip, bank]
+            let prev_angles = match (&prev, phase.steering.mode) {
+                (None, _) => [0.0; 3],
+                (Some(p), steering::SteeringMode::Euler) => p.euler,
+                (Some(p), steering::SteeringMode::Aerodynamic) => {
+                    let (sideslip, bank) = p.sideslip_bank();
+                    [p.alpha, sideslip, bank]
                 }
             };
             let polys: [ResolvedPoly; 3] = std::array::from_fn(|i| {
@@ -380,7 +389,7 @@ impl Simulator {
             let (outcome, end) = self.fly_phase(pi, &mut ph, t, y, &mut run, opts)?;
             t = end.t;
             y = end.y;
-            prev = end.ctx;
+            prev = Some(end.ctx);
             let stop = match outcome.reason {
                 EndReason::Event { .. } => false,
                 EndReason::TimeLimit { .. } => {
@@ -514,8 +523,7 @@ impl Simulator {
     /// switching function turning positive.
     fn switches(&self, ph: &PhaseRt, next: &Point, out: &mut Vec<Ev>) {
         out.clear();
-        let axes = ph.segments.iter().zip(ph.vehicle.aero.axes());
-        for (k, (seg, axis)) in axes.enumerate().filter(|(k, _)| ph.axis_primary[*k] == *k) {
+        for (k, (seg, axis)) in watched_axes(ph) {
             let xs = &axis.breakpoints;
             let now = crate::models::aero::segment(xs, next.ctx.value(axis.var, &self.env));
             if now != *seg {
@@ -884,8 +892,7 @@ impl Simulator {
             return None;
         }
         let mut found: Option<(Ev, Point, f64)> = None;
-        let axes = ph.segments.iter().zip(ph.vehicle.aero.axes());
-        for (k, (seg, axis)) in axes.enumerate().filter(|(k, _)| ph.axis_primary[*k] == *k) {
+        for (k, (seg, axis)) in watched_axes(ph) {
             let xs = &axis.breakpoints;
             let v0 = cur.ctx.value(axis.var, &self.env);
             let v1 = end.ctx.value(axis.var, &self.env);
