@@ -80,17 +80,30 @@ impl Table {
     /// one per axis; `None` = the segment of the current value). Holding the
     /// segments over an integration step keeps the right-hand side smooth; the
     /// simulator locates the crossing of a breakpoint and then moves on.
-    #[inline]
+    #[inline(always)]
     pub fn eval_in(&self, value_of: impl Fn(Var) -> f64, segments: Option<&[usize]>) -> f64 {
-        let d = self.axes.len();
-        if d == 0 {
-            return self.data[0];
+        match self.axes.len() {
+            0 => self.data[0],
+            1 => self.interp::<1>(value_of, segments),
+            2 => self.interp::<2>(value_of, segments),
+            _ => self.interp::<3>(value_of, segments),
         }
-        let mut idx = [0usize; 3];
-        let mut wts = [0.0f64; 3];
-        let mut stride = [0usize; 3];
+    }
+
+    /// Multilinear interpolation over `D` axes: the weighted sum of the 2^D
+    /// corners of the cell, corners of a single-point axis left out.
+    #[inline(always)]
+    fn interp<const D: usize>(
+        &self,
+        value_of: impl Fn(Var) -> f64,
+        segments: Option<&[usize]>,
+    ) -> f64 {
+        let mut idx = [0usize; D];
+        let mut wts = [0.0f64; D];
+        let mut stride = [0usize; D];
+        let mut single = [false; D];
         let mut s = 1;
-        for k in (0..d).rev() {
+        for k in (0..D).rev() {
             stride[k] = s;
             let xs = &self.axes[k].breakpoints;
             s *= xs.len();
@@ -98,15 +111,16 @@ impl Table {
             let seg = segments.map_or_else(|| segment(xs, x), |sg| sg[k]);
             let (i, w) = in_segment(xs, seg, x);
             idx[k] = i;
-            wts[k] = if xs.len() == 1 { 0.0 } else { w };
+            single[k] = xs.len() == 1;
+            wts[k] = if single[k] { 0.0 } else { w };
         }
         let mut sum = 0.0;
-        for corner in 0..(1usize << d) {
+        for corner in 0..(1usize << D) {
             let mut weight = 1.0;
             let mut off = 0;
-            for k in 0..d {
+            for k in 0..D {
                 let up = (corner >> k) & 1 == 1;
-                if up && self.axes[k].breakpoints.len() == 1 {
+                if up && single[k] {
                     weight = 0.0;
                     break;
                 }

@@ -130,6 +130,13 @@ pub struct Ctx {
     pub throttle_switch: f64,
     /// Highest level filled so far.
     level: Option<Level>,
+    /// The planet's turn angle at the last time evaluated: (time, (sin, cos)).
+    /// RK4's middle stages share a time, as do its last stage and the step's
+    /// end point, so half the evaluations reuse it.
+    turn: Option<(f64, (f64, f64))>,
+    /// Euler angles the body axes were last built from (None: built by
+    /// aerodynamic steering); the same angles reuse them.
+    body_euler: Option<[f64; 3]>,
 }
 
 impl Ctx {
@@ -143,7 +150,14 @@ impl Ctx {
         self.propellant_kg = y[6];
         self.mass_kg = structure_kg + y[6];
         let w = p.rotation_rate_radps;
-        let (s, c) = (w * t).sin_cos();
+        let (s, c) = match self.turn {
+            Some((t_turn, sc)) if t_turn == t => sc,
+            _ => {
+                let sc = (w * t).sin_cos();
+                self.turn = Some((t, sc));
+                sc
+            }
+        };
         let r = &self.r;
         self.r_fixed = to_fixed((s, c), r);
         self.v_rel = Vector3::new(self.v.x + w * r.y, self.v.y - w * r.x, self.v.z);
@@ -243,8 +257,11 @@ impl Ctx {
         let a2 = ph.polys[2].eval_rad(self.value(ph.polys[2].var, env));
         match ph.mode {
             SteeringMode::Euler => {
-                let bl = steering::body_from_launch(a0, a1, a2);
-                self.body = bl * env.launch_axes;
+                if self.body_euler != Some([a0, a1, a2]) {
+                    let bl = steering::body_from_launch(a0, a1, a2);
+                    self.body = bl * env.launch_axes;
+                    self.body_euler = Some([a0, a1, a2]);
+                }
                 self.euler = [a0, a1, a2];
                 self.steered_sideslip_bank = None;
                 let vb = self.body * self.v_air;
@@ -264,6 +281,7 @@ impl Ctx {
                 };
                 let [xb, yb, zb] = steering::body_from_aero_angles(&v_hat, &up, a0, a1, a2);
                 self.body = Matrix3::from_rows(&[xb.transpose(), yb.transpose(), zb.transpose()]);
+                self.body_euler = None;
                 let bl = self.body * env.launch_axes.transpose();
                 let (r, y, p) = steering::euler_from_body_launch(&bl);
                 self.euler = [r, y, p];

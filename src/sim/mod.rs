@@ -1103,6 +1103,9 @@ impl Simulator {
         }
     }
 
+    /// The point reached at the end of a step, evaluated in the scratch
+    /// context of the step's stages (`ctx`, every field overwritten).
+    #[allow(clippy::too_many_arguments)]
     fn end_point(
         &self,
         ph: &PhaseRt,
@@ -1110,11 +1113,11 @@ impl Simulator {
         h: f64,
         t_land: Option<f64>,
         y: Y,
+        mut ctx: Ctx,
         run: &mut Run,
     ) -> Point {
         let t = t_land.unwrap_or(cur.t + h);
         let tp = t - ph.t_start_s;
-        let mut ctx = cur.ctx.clone();
         let f = ctx.eval(&self.env, ph, t, tp, &y);
         run.evaluations += 1;
         Point { t, tp, y, f, ctx }
@@ -1143,7 +1146,7 @@ impl Simulator {
         run.evaluations += 3;
         let y1: Y =
             std::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
-        self.end_point(ph, cur, h, t_land, y1, run)
+        self.end_point(ph, cur, h, t_land, y1, c, run)
     }
 
     /// Dormand–Prince 5(4) step of exactly `h`; returns the 5th-order point and
@@ -1208,7 +1211,7 @@ impl Simulator {
         run.evaluations += 5;
         let y5: Y =
             std::array::from_fn(|i| y[i] + h * (0..6).map(|j| A[5][j] * k[j][i]).sum::<f64>());
-        let p = self.end_point(ph, cur, h, t_land, y5, run);
+        let p = self.end_point(ph, cur, h, t_land, y5, c, run);
         k[6] = p.f;
         let err: Y = std::array::from_fn(|i| h * (0..7).map(|j| E[j] * k[j][i]).sum::<f64>());
         let scale = |a: f64, b: f64| 1e-9 * rel_tol + rel_tol * a.max(b);
