@@ -216,3 +216,44 @@ fn a_failing_start_is_a_status() {
     assert_eq!(sol.status, Status::SimulationFailed);
     assert!(sol.message.contains("cannot fly"));
 }
+
+/// min x0² + x1² s.t. x0 + x1 = 1 (optimum (½, ½), multiplier −1), the
+/// constraint stepping by 2e-7 (a fifth of its tolerance) just past the
+/// optimum, at x0 = ½ + 5e-7, as a simulation's output can where a located
+/// switch moves onto the step grid. The forward difference in x0 at the
+/// optimum straddles the step: its column is 20 % wrong, the QP's steps then
+/// break the true constraint and the trust region collapses.
+fn jump_beside_the_optimum() -> Analytic {
+    Analytic {
+        vars: vec![var("x0", 2.0), var("x1", -0.5)],
+        cons: vec![con("line", ConKind::Eq)],
+        obj: Some(ObjInfo {
+            name: "f".into(),
+            maximize: false,
+            scale: Some(1.0),
+        }),
+        f: |x| {
+            let jump = if x[0] > 0.5 + 5e-7 { 2e-7 } else { 0.0 };
+            (x[0] * x[0] + x[1] * x[1], vec![x[0] + x[1] - 1.0 + jump])
+        },
+    }
+}
+
+#[test]
+fn sqp_steps_over_a_jump_that_spoils_a_forward_difference() {
+    let sol = optim::solve(
+        &jump_beside_the_optimum(),
+        &settings(Method::Sqp),
+        &mut |_| {},
+    );
+    // Without a second look at the derivatives the trust region collapses.
+    assert_eq!(sol.status, Status::Converged, "{}", sol.message);
+    // f = ½ (x0 + x1)² + ½ (x0 − x1)²: the constraint's tolerance (1e-6)
+    // and the jump (2e-7) move the first term by up to 1.2e-6.
+    assert!((sol.objective - 0.5).abs() < 1.5e-6, "{}", sol.objective);
+    assert!(
+        (sol.x[0] - 0.5).abs() < 1e-4 && (sol.x[1] - 0.5).abs() < 1e-4,
+        "{:?}",
+        sol.x
+    );
+}

@@ -38,6 +38,10 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
     let mut last_step = 0.0;
     let fd_hessian = !targeting && n <= settings.fd_hessian_max_variables;
     let mut restarted = false;
+    // Finite-difference step factor: a step that finds no progress is retried
+    // once with derivatives from 1/16 of the step (a forward difference that
+    // straddles a tiny jump of the simulation gives a column of nonsense).
+    let mut fd_factor = 1.0;
     let mut f_prev = f64::NAN;
     let mut stationary = 0;
     for k in 0..settings.max_iterations {
@@ -48,12 +52,16 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         } else {
             None
         };
+        let fd_settings = Settings {
+            fd_step: Some(settings.step() * fd_factor),
+            ..settings.clone()
+        };
         let (sens, g) = match tr.derivatives(
             observer,
             k,
             &xh,
             &e,
-            settings,
+            &fd_settings,
             last_step,
             start_batch.as_ref().map(|(s, _, _)| s.clone()),
         ) {
@@ -110,6 +118,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         // correction (the QP again with the constraint values at the trial
         // point), then the radius shrinks.
         let mut accepted = None;
+        let mut stalled = None;
         let l1 = tr.sc.violation_l1(&e.c);
         for _ in 0..12 {
             let (d, lam_qp, lin_resid) = match qp_step(
@@ -161,10 +170,8 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                         "constraints met, optimality within ten tolerances and no further gain predicted",
                     )
                 } else {
-                    (
-                        Status::LineSearchFailed,
-                        "stalled: no improvement predicted, optimality above tolerance",
-                    )
+                    stalled = Some("stalled: no improvement predicted, optimality above tolerance");
+                    break;
                 };
                 return tr.finish(status, msg, k + 1);
             }
@@ -228,6 +235,16 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                 }
             }
         }
+        if accepted.is_none() && fd_factor == 1.0 {
+            fd_factor = 1.0 / 16.0;
+            radius = settings.max_step;
+            prev = None;
+            prev_grad = None;
+            continue;
+        }
+        if let Some(msg) = stalled {
+            return tr.finish(Status::LineSearchFailed, msg, k + 1);
+        }
         let Some((xt, et, _, alpha, dn)) = accepted else {
             // The quasi-Newton model has gone bad: rebuild it once from finite
             // differences at the current point and start the radius over.
@@ -250,6 +267,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                 k + 1,
             );
         };
+        fd_factor = 1.0;
         last_step = alpha * dn;
         prev = Some((xh.clone(), vec![]));
         prev_grad = Some((g, sens.jac));
