@@ -625,6 +625,8 @@ impl Simulator {
         // step's start and the same pieces flown in its starting modes (`ph_l`).
         let correct = phase.locate_switches && matches!(ph.integrator, Integrator::Rk4);
         let mut ph_l = ph.clone();
+        // Axes switched at once at the phase start (see below).
+        let mut switched_at_start: Vec<usize> = Vec::with_capacity(ph.segments.len());
         let mut split: Option<(Point, Point)> = None;
         // Table-axis values at the point before `cur` (time NaN: none yet).
         let mut t_prev = f64::NAN;
@@ -660,6 +662,38 @@ impl Simulator {
             // The earliest of the events and mode switches crossed during the step.
             if phase.locate_switches {
                 self.switches(ph, &next, &mut pending);
+            }
+            // An axis that starts its phase exactly on a breakpoint (α = 0 at
+            // rest) and leaves it away from the segment first held switches
+            // at once, before anything is flown. Once per axis: one whose
+            // dynamics turn it back across (chattering) is located like any
+            // other crossing.
+            let at_once = pending.iter().find_map(|e| match e.kind {
+                EvKind::Segment(k)
+                    if cur.tp == 0.0
+                        && self.g(e, &cur) == 0.0
+                        && !switched_at_start.contains(&k) =>
+                {
+                    Some((k, e.dir))
+                }
+                _ => None,
+            });
+            if let Some((k, dir)) = at_once {
+                switched_at_start.push(k);
+                for (j, seg) in ph.segments.iter_mut().enumerate() {
+                    if ph.axis_primary[j] == k {
+                        *seg = if dir == Direction::Increasing {
+                            *seg + 1
+                        } else {
+                            *seg - 1
+                        };
+                    }
+                }
+                cur.f = cur.ctx.eval(&self.env, ph, cur.t, cur.tp, &cur.y);
+                run.evaluations += 1;
+                g_cur.clear();
+                g_cur.extend(evs.iter().map(|e| self.g(e, &cur)));
+                continue;
             }
             let mut best: Option<(Ev, Point, f64)> = None;
             // A pending switch starts on the valid side of its boundary by
