@@ -4,7 +4,8 @@
 Runs every `$ post-opt ...` line of the guide's console blocks in order (as
 tests/docs_guide.rs does, from a scratch directory that sees problems/ and
 docs/), and replaces each shown output line that the command no longer
-prints by the printed line of the same shape (same words, numbers masked).
+prints by the printed line of the same shape (same words, numbers masked);
+a line with `…` is a prefix, kept as one.
 Lines that find no such partner are reported, not changed. Needs
 `cargo build --release` first.
 
@@ -54,15 +55,21 @@ def main():
             actual, used = run(line[2:], scratch), set()
             continue
         want = line.rstrip()
-        if actual is None or want == "..." or "…" in want or want in actual:
+        if actual is None or want == "...":
+            continue
+        # A line with "…" shows a prefix of the printed line.
+        pre, ell, post = want.partition("…")
+        cut = len(pre) if ell else None
+        if (ell and any(a.startswith(pre) for a in actual)) or want in actual:
             continue
         partner = next((k for k, a in enumerate(actual)
-                        if k not in used and a not in lines and shape(a) == shape(want)), None)
+                        if k not in used and a not in lines
+                        and shape(a[:cut]) == shape(pre if ell else want)), None)
         if partner is None:
             print(f"guide line {i + 1}: no printed line like\n  {want}", file=sys.stderr)
             continue
         used.add(partner)
-        lines[i] = actual[partner]
+        lines[i] = actual[partner][:cut] + ell + post if ell else actual[partner]
         changed += 1
     GUIDE.write_text("\n".join(lines))
     print(f"{changed} lines updated")

@@ -1260,7 +1260,10 @@ impl Simulator {
     }
 
     /// Illinois regula falsi on the step length for the crossing of `ev`
-    /// within (0, h1]. Returns the point just past (or on) the crossing.
+    /// within (0, h1]. Returns the point just past (or on) the crossing:
+    /// to 1e-12 of the step for events, whose located state is a result; to
+    /// 1e-7 for mode switches, where a switch δt late changes the state by
+    /// the table's change of slope times δt² (RK4's own error is far larger).
     #[allow(clippy::too_many_arguments)]
     fn locate(
         &self,
@@ -1272,12 +1275,17 @@ impl Simulator {
         g1: f64,
         run: &mut Run,
     ) -> (Point, f64) {
+        let switch = matches!(ev.kind, EvKind::Segment(_) | EvKind::Throttle);
+        let tol = if switch { 1e-7 * h1 } else { 1e-12 * h1 };
         let (mut a, mut ga) = (0.0, g0);
         let (mut b, mut gb) = (h1, g1);
+        // g at b unhalved, and at a: the secant's distances to the root.
+        let (mut gb_true, mut ga_true) = (g1, g0);
+        let to_root = |g: f64, ga: f64, gb: f64, width: f64| (g / (gb - ga)).abs() * width;
         let mut pb: Option<Point> = None;
         let mut side = 0i8;
         for _ in 0..100 {
-            if gb == 0.0 || (b - a) <= 1e-12 * h1 {
+            if gb == 0.0 || (b - a) <= tol {
                 break;
             }
             let mut h = b - gb * (b - a) / (gb - ga);
@@ -1285,11 +1293,24 @@ impl Simulator {
             // reached by iterating: the root is just past a, so step twice the
             // secant distance from a to land on the crossed side. Bisect when
             // the secant is unusable: outside the bracket, or a crossing that
-            // starts exactly on its boundary (a = 0, g clamped).
-            if gb.abs() < 1e-10 * ga.abs() {
+            // starts exactly on its boundary (a = 0, g clamped). A switch
+            // counts the values as negligible by the time to the root.
+            let (near_b, near_a) = if switch && pb.is_some() && a > 0.0 {
+                let width = b - a;
+                (
+                    to_root(gb_true, ga_true, gb_true, width) <= tol,
+                    to_root(ga_true, ga_true, gb_true, width) <= 0.5 * tol,
+                )
+            } else {
+                (
+                    gb.abs() < 1e-10 * ga.abs(),
+                    ga.abs() < 1e-10 * gb.abs() && a > 0.0,
+                )
+            };
+            if near_b {
                 break;
             }
-            if ga.abs() < 1e-10 * gb.abs() && a > 0.0 {
+            if near_a {
                 let past = -2.0 * ga * (b - a) / (gb - ga);
                 h = a + past.max(0.25e-12 * h1).min(0.5 * (b - a));
             } else if !(h > a && h < b) || ga.abs() < 1e-10 * gb.abs() {
@@ -1300,6 +1321,7 @@ impl Simulator {
             if crossed(ga, g, Direction::Any) || g == 0.0 {
                 b = h;
                 gb = g;
+                gb_true = g;
                 pb = Some(p);
                 if side == -1 {
                     ga *= 0.5;
@@ -1308,6 +1330,7 @@ impl Simulator {
             } else {
                 a = h;
                 ga = g;
+                ga_true = g;
                 if side == 1 {
                     gb *= 0.5;
                 }
