@@ -560,8 +560,81 @@ pub struct SimNlp {
     cons: Vec<(Output, ConForm)>,
     con_info: Vec<ConInfo>,
     record: bool,
+    /// The built problem and where each variable lands in it, when every
+    /// variable can be put there directly (see [`Prebuilt`]).
+    prebuilt: Option<Prebuilt>,
     /// Solver settings from the file.
     pub settings: Settings,
+}
+
+/// A problem built once, for variables that are copied verbatim into it:
+/// steering coefficients, which land in their phase's polynomial and in the
+/// phases that inherit it. An evaluation then patches a clone instead of
+/// rebuilding from the file (a sixth of a shuttle evaluation, mostly
+/// allocation). The places are found by building with probe values and
+/// checked: patching the base with a probe must give the built problem.
+#[derive(Clone, Debug)]
+struct Prebuilt {
+    problem: Problem,
+    /// Per variable: (phase, angle, coefficient 0..=3) it sets.
+    places: Vec<Vec<(usize, usize, usize)>>,
+}
+
+impl Prebuilt {
+    fn put(problem: &mut Problem, places: &[(usize, usize, usize)], v: f64) {
+        for &(pi, ai, k) in places {
+            let poly = &mut problem.phases[pi].steering.angles[ai];
+            match k {
+                0 => poly.c0 = Some(v),
+                _ => poly.c[k - 1] = v,
+            }
+        }
+    }
+
+    /// The patchable form of `nlp`, if every variable is a steering
+    /// coefficient found verbatim in the built problem.
+    fn of(nlp: &SimNlp) -> Option<Prebuilt> {
+        if !nlp.slots.iter().all(|s| matches!(s, Slot::Steering(..))) {
+            return None;
+        }
+        let x0: Vec<f64> = nlp.vars.iter().map(|v| v.initial).collect();
+        let base = nlp.problem_at(&x0).ok()?;
+        let mut places = Vec::with_capacity(x0.len());
+        for j in 0..x0.len() {
+            let mut found: Option<Vec<(usize, usize, usize)>> = None;
+            for probe in [x0[j] + 1.25, 2.0 * x0[j] - 3.5] {
+                let mut x = x0.clone();
+                x[j] = probe;
+                let built = nlp.problem_at(&x).ok()?;
+                let mut at = Vec::new();
+                for (pi, (a, b)) in base.phases.iter().zip(&built.phases).enumerate() {
+                    for (ai, (pa, pb)) in
+                        a.steering.angles.iter().zip(&b.steering.angles).enumerate()
+                    {
+                        if pa.c0 != pb.c0 {
+                            at.push((pi, ai, 0));
+                        }
+                        for k in 0..3 {
+                            if pa.c[k] != pb.c[k] {
+                                at.push((pi, ai, k + 1));
+                            }
+                        }
+                    }
+                }
+                let mut patched = base.clone();
+                Prebuilt::put(&mut patched, &at, probe);
+                if patched != built || found.as_ref().is_some_and(|f| *f != at) {
+                    return None;
+                }
+                found = Some(at);
+            }
+            places.push(found?);
+        }
+        Some(Prebuilt {
+            problem: base,
+            places,
+        })
+    }
 }
 
 impl SimNlp {
@@ -774,7 +847,12 @@ impl SimNlp {
             cons,
             con_info,
             record,
+            prebuilt: None,
             settings,
+        })
+        .map(|mut nlp| {
+            nlp.prebuilt = Prebuilt::of(&nlp);
+            nlp
         })
     }
 
@@ -800,10 +878,27 @@ impl SimNlp {
         build::build(&self.name, "", &self.file_at(x))
     }
 
+    /// [`SimNlp::problem_at`], patching the prebuilt problem where it can
+    /// (a value that is not finite is rebuilt, so it gets the build's error).
+    fn problem_for_run(&self, x: &[f64]) -> Result<Problem, InputError> {
+        match &self.prebuilt {
+            Some(pre) if x.iter().all(|v| v.is_finite()) => {
+                let mut p = pre.problem.clone();
+                for (places, v) in pre.places.iter().zip(x) {
+                    Prebuilt::put(&mut p, places, *v);
+                }
+                Ok(p)
+            }
+            _ => self.problem_at(x),
+        }
+    }
+
     /// Flies the problem at `x`, recording the trajectory when asked or when
     /// a path constraint needs it (so reports of the run can evaluate them).
     pub fn run_at(&self, x: &[f64], record: bool) -> Result<Run, EvalError> {
-        let problem = self.problem_at(x).map_err(|e| EvalError(e.to_string()))?;
+        let problem = self
+            .problem_for_run(x)
+            .map_err(|e| EvalError(e.to_string()))?;
         Simulator::new(problem)
             .run(RunOptions {
                 record: record || self.record,
@@ -995,7 +1090,57 @@ fn path_extreme(pts: &[(f64, f64)], max: bool) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::path_extreme;
+    use super::{SimNlp, path_extreme};
+    use crate::optim::Nlp;
+
+    fn nlp_of(file: &str) -> SimNlp {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let (_, f) = crate::problem::build::parse_toml(file, &text).unwrap();
+        SimNlp::new(file, &text, &f).unwrap()
+    }
+
+    #[test]
+    fn patched_problems_equal_rebuilt_ones() {
+        // The shuttle's variables are all pitch rates (patched); the others
+        // mix in masses, times and the azimuth (rebuilt).
+        for (file, patched) in [
+            ("problems/shuttle_ascent.toml", true),
+            ("problems/two_burn_transfer.toml", false),
+            ("problems/vls_alfa.toml", false),
+        ] {
+            let nlp = nlp_of(file);
+            assert_eq!(nlp.prebuilt.is_some(), patched, "{file}");
+            let x0: Vec<f64> = nlp.variables().iter().map(|v| v.initial).collect();
+            for k in 0..5 {
+                let x: Vec<f64> = x0
+                    .iter()
+                    .enumerate()
+                    .map(|(j, v)| v * (1.0 + 0.01 * ((j + 3 * k) % 7) as f64 - 0.03))
+                    .collect();
+                assert_eq!(
+                    nlp.problem_for_run(&x).unwrap(),
+                    nlp.problem_at(&x).unwrap(),
+                    "{file}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_phase_inheriting_a_polynomial_gets_its_patched_coefficient() {
+        // The shuttle's "insertion" phase gives no steering: it flies
+        // second_stage_2's pitch rate (its c0 continues).
+        let nlp = nlp_of("problems/shuttle_ascent.toml");
+        let pre = nlp.prebuilt.as_ref().unwrap();
+        let last = nlp.vars.len() - 1;
+        let phases: Vec<usize> = pre.places[last].iter().map(|p| p.0).collect();
+        let names: Vec<&str> = phases
+            .iter()
+            .map(|&i| pre.problem.phases[i].name.as_str())
+            .collect();
+        assert_eq!(names, ["second_stage_2", "insertion"]);
+    }
 
     #[test]
     fn path_extremes_are_refined_between_samples() {
