@@ -10,6 +10,10 @@
 //! change below 1e-7 for three iterations) or the QP predicts no gain: the
 //! simulated trajectory is only C¹ where a table axis touches a breakpoint,
 //! and near such optima the gradient is too sharp for the tolerance itself.
+//! When no trial step is accepted, the derivatives at the point are taken
+//! once more with 1/16 of the finite-difference step before the solver gives
+//! up: a forward difference that straddles a small jump of the simulation
+//! (a located switch moving onto the step grid) gives a column of nonsense.
 //! Without an objective (targeting) the QP minimizes ½‖d‖²: the minimum-norm
 //! change of the scaled variables that meets the linearized targets.
 

@@ -1279,9 +1279,9 @@ impl Simulator {
         let tol = if switch { 1e-7 * h1 } else { 1e-12 * h1 };
         let (mut a, mut ga) = (0.0, g0);
         let (mut b, mut gb) = (h1, g1);
-        // g at b unhalved, and at a: the secant's distances to the root.
+        // g at b and at a without Illinois' halving, for the secant's
+        // distances from them to the root.
         let (mut gb_true, mut ga_true) = (g1, g0);
-        let to_root = |g: f64, ga: f64, gb: f64, width: f64| (g / (gb - ga)).abs() * width;
         let mut pb: Option<Point> = None;
         let mut side = 0i8;
         for _ in 0..100 {
@@ -1296,10 +1296,10 @@ impl Simulator {
             // starts exactly on its boundary (a = 0, g clamped). A switch
             // counts the values as negligible by the time to the root.
             let (near_b, near_a) = if switch && pb.is_some() && a > 0.0 {
-                let width = b - a;
+                let per_g = (b - a) / (gb_true - ga_true).abs();
                 (
-                    to_root(gb_true, ga_true, gb_true, width) <= tol,
-                    to_root(ga_true, ga_true, gb_true, width) <= 0.5 * tol,
+                    gb_true.abs() * per_g <= tol,
+                    ga_true.abs() * per_g <= 0.5 * tol,
                 )
             } else {
                 (
