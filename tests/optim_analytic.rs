@@ -257,3 +257,50 @@ fn sqp_steps_over_a_jump_that_spoils_a_forward_difference() {
         sol.x
     );
 }
+
+/// min x1² s.t. e^{5(x0 − 1.15)} = 1 from (0.9, 0.5), and no simulation
+/// beyond x0 = 1.18 (a flight that ends early, say). PGM's first correction
+/// (Newton on the constraint, capped at 0.3) lands at x0 = 1.2, where
+/// nothing can be flown; a shortened correction can.
+struct FailsBeyond(Analytic);
+
+impl Nlp for FailsBeyond {
+    fn variables(&self) -> &[VarInfo] {
+        self.0.variables()
+    }
+    fn constraints(&self) -> &[ConInfo] {
+        self.0.constraints()
+    }
+    fn objective(&self) -> Option<&ObjInfo> {
+        self.0.objective()
+    }
+    fn eval(&self, x: &[f64]) -> Result<Eval, EvalError> {
+        if x[0] > 1.18 {
+            return Err(EvalError("the flight ended early".into()));
+        }
+        self.0.eval(x)
+    }
+}
+
+#[test]
+fn pgm_shortens_a_correction_that_cannot_be_flown() {
+    let nlp = FailsBeyond(Analytic {
+        vars: vec![var("x0", 0.9), var("x1", 0.5)],
+        cons: vec![con("exp", ConKind::Eq)],
+        obj: Some(ObjInfo {
+            name: "f".into(),
+            maximize: false,
+            scale: Some(1.0),
+        }),
+        f: |x| (x[1] * x[1], vec![(5.0 * (x[0] - 1.15)).exp() - 1.0]),
+    });
+    let sol = optim::solve(&nlp, &settings(Method::Pgm), &mut |_| {});
+    assert!(sol.iterations > 1, "{}", sol.message);
+    assert!(
+        (sol.x[0] - 1.15).abs() < 1e-6,
+        "{:?} {}",
+        sol.x,
+        sol.message
+    );
+    assert!(sol.x[1].abs() < 1e-2, "{:?} {}", sol.x, sol.message);
+}

@@ -11,7 +11,9 @@
 //!    the minimum of a quadratic through them) picks the lowest cost whose
 //!    violation does not exceed the correction-only point's or ten tolerances
 //!    (the next iteration's correction removes the rest);
-//! 5. per-variable caps scale the whole step (direction kept).
+//! 5. per-variable caps scale the whole step (direction kept). When not even
+//!    the correction alone can be simulated (it flies too far), the whole
+//!    step is shortened to ½, ¼ or ⅛ until one can.
 //!
 //! Choices where PGM.md leaves room: Δφ_d starts at 1e-3 of the scaled cost
 //! and follows the achieved change (×1.5, at most 10×/iteration); the merit
@@ -222,13 +224,27 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                 }
             }
         }
+        // The correction alone could not be simulated (it flies too far):
+        // shorten the whole step until it can.
+        if !tried.iter().any(|t| t.0 == 0.0) {
+            let full = trial(0.0);
+            for s in [0.5, 0.25, 0.125] {
+                let xt: Vec<f64> = xh.iter().zip(&full).map(|(x, f)| x + s * (f - x)).collect();
+                tr.evaluations += 1;
+                if let Ok(et) = tr.sc.eval(&xt) {
+                    tr.offer(&xt, &et);
+                    tried.insert(0, (0.0, xt, et));
+                    break;
+                }
+            }
+        }
         // Filter: lowest cost among trials no more violated than the correction alone.
         let Some(v_corr) = tried
             .iter()
             .find(|t| t.0 == 0.0)
             .map(|t| tr.sc.violation(&t.2.c))
         else {
-            // Even the correction alone failed: shorten everything.
+            // Even a shortened correction could not be simulated.
             return tr.finish(
                 Status::LineSearchFailed,
                 "the correction step could not be simulated",
