@@ -189,6 +189,28 @@ fn inconsistent_constraints_are_reported_infeasible() {
     assert!(sol.max_violation > 1.0);
 }
 
+/// An analytic program whose "simulation" fails ("cannot fly") where the
+/// predicate holds.
+struct FailsWhere(Analytic, fn(&[f64]) -> bool);
+
+impl Nlp for FailsWhere {
+    fn variables(&self) -> &[VarInfo] {
+        self.0.variables()
+    }
+    fn constraints(&self) -> &[ConInfo] {
+        self.0.constraints()
+    }
+    fn objective(&self) -> Option<&ObjInfo> {
+        self.0.objective()
+    }
+    fn eval(&self, x: &[f64]) -> Result<Eval, EvalError> {
+        if (self.1)(x) {
+            return Err(EvalError("cannot fly".into()));
+        }
+        self.0.eval(x)
+    }
+}
+
 #[test]
 fn a_failing_start_is_a_status() {
     let nlp = Analytic {
@@ -197,22 +219,11 @@ fn a_failing_start_is_a_status() {
         obj: None,
         f: |_| (f64::NAN, vec![]),
     };
-    struct Failing(Analytic);
-    impl Nlp for Failing {
-        fn variables(&self) -> &[VarInfo] {
-            self.0.variables()
-        }
-        fn constraints(&self) -> &[ConInfo] {
-            self.0.constraints()
-        }
-        fn objective(&self) -> Option<&ObjInfo> {
-            None
-        }
-        fn eval(&self, _: &[f64]) -> Result<Eval, EvalError> {
-            Err(EvalError("cannot fly".into()))
-        }
-    }
-    let sol = optim::solve(&Failing(nlp), &settings(Method::Sqp), &mut |_| {});
+    let sol = optim::solve(
+        &FailsWhere(nlp, |_| true),
+        &settings(Method::Sqp),
+        &mut |_| {},
+    );
     assert_eq!(sol.status, Status::SimulationFailed);
     assert!(sol.message.contains("cannot fly"));
 }
@@ -262,38 +273,21 @@ fn sqp_steps_over_a_jump_that_spoils_a_forward_difference() {
 /// beyond x0 = 1.18 (a flight that ends early, say). PGM's first correction
 /// (Newton on the constraint, capped at 0.3) lands at x0 = 1.2, where
 /// nothing can be flown; a shortened correction can.
-struct FailsBeyond(Analytic);
-
-impl Nlp for FailsBeyond {
-    fn variables(&self) -> &[VarInfo] {
-        self.0.variables()
-    }
-    fn constraints(&self) -> &[ConInfo] {
-        self.0.constraints()
-    }
-    fn objective(&self) -> Option<&ObjInfo> {
-        self.0.objective()
-    }
-    fn eval(&self, x: &[f64]) -> Result<Eval, EvalError> {
-        if x[0] > 1.18 {
-            return Err(EvalError("the flight ended early".into()));
-        }
-        self.0.eval(x)
-    }
-}
-
 #[test]
 fn pgm_shortens_a_correction_that_cannot_be_flown() {
-    let nlp = FailsBeyond(Analytic {
-        vars: vec![var("x0", 0.9), var("x1", 0.5)],
-        cons: vec![con("exp", ConKind::Eq)],
-        obj: Some(ObjInfo {
-            name: "f".into(),
-            maximize: false,
-            scale: Some(1.0),
-        }),
-        f: |x| (x[1] * x[1], vec![(5.0 * (x[0] - 1.15)).exp() - 1.0]),
-    });
+    let nlp = FailsWhere(
+        Analytic {
+            vars: vec![var("x0", 0.9), var("x1", 0.5)],
+            cons: vec![con("exp", ConKind::Eq)],
+            obj: Some(ObjInfo {
+                name: "f".into(),
+                maximize: false,
+                scale: Some(1.0),
+            }),
+            f: |x| (x[1] * x[1], vec![(5.0 * (x[0] - 1.15)).exp() - 1.0]),
+        },
+        |x| x[0] > 1.18,
+    );
     let sol = optim::solve(&nlp, &settings(Method::Pgm), &mut |_| {});
     assert!(sol.iterations > 1, "{}", sol.message);
     assert!(
