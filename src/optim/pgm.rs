@@ -9,29 +9,35 @@
 //!    change Δφ_d = K‖g_p‖² (POST's "desired change in cost");
 //! 4. a one-dimensional search on α in u + Δu_c + αΔu_o (α ∈ {0, ½, 1, 2} and
 //!    the minimum of a quadratic through them) picks, from a feasible point,
-//!    the lowest cost whose violation does not exceed the correction-only
-//!    point's or two tolerances; from an infeasible one the least violated
+//!    the lowest corrected cost (f − λᵀĉ over the active set: the cost once
+//!    the next correction has taken the point onto the constraints) whose
+//!    violation does not exceed the correction-only point's or two
+//!    tolerances; from an infeasible one the least violated
 //!    trial (cost breaks ties among feasible ones), so that feasibility comes
 //!    first. A trial more than a tenth of a tolerance off the
 //!    constraints is first restored: one more correction step with the same
 //!    sensitivities (capped like the step), kept when it lowers the
 //!    violation. The optimization step leaves the constraint surface at
-//!    second order; judged unrestored, cost bought with violation is handed
-//!    back by the next correction, a limit cycle on curved constraints
-//!    (VLS-alfa's orbit constraints);
+//!    second order; judged by the raw cost, cost bought with violation
+//!    within the tolerance is handed back by the next correction, a limit
+//!    cycle on curved constraints (VLS-alfa's orbit constraints, where the
+//!    cost then wandered by ±0.01 kg and POST's rule never fired);
 //! 5. per-variable caps scale the whole step (direction kept). When not even
 //!    the correction alone can be simulated (it flies too far), the whole
 //!    step is shortened to ½, ¼ or ⅛ until one can.
 //!
 //! Choices where PGM.md leaves room: Δφ_d starts at 1e-3 of the scaled cost
-//! and follows the achieved change (×1.5, at most 10×/iteration); the merit
+//! and follows the achieved change of the corrected cost (×1.5, at most
+//! 10×/iteration; ×¼ when none; held while the point is infeasible, where
+//! trials are chosen for feasibility); the merit
 //! of step 4 is a filter (cost subject to no worse violation) rather than a
 //! fixed-weight penalty, which needs no weights and keeps POST's intent that
 //! the optimization step not disturb the constraints. Converged when all
 //! constraints are within tolerance and either the first-order optimality
 //! (measured as SQP measures it) is within tolerance, or — POST's rule — the
-//! cost changed by less than 1e-7 of itself (scaled, at least 1e-7) over
-//! three iterations with the optimality within ten tolerances relative to
+//! corrected cost changed by less than 1e-7 of itself (scaled, at least
+//! 1e-7) over three iterations (a refused step counts only once Δφ_d itself
+//! is below that) with the optimality within ten tolerances relative to
 //! the cost gradient (×‖g‖∞ when that exceeds 1, as PGM.md measures the
 //! projected gradient against |g|); the message says which. A first-order
 //! method crawls along a flat, curved valley: on VLS-alfa the cost is at
@@ -57,6 +63,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
     let mut restarts = 0;
     let mut last_step = 0.0;
     let mut w_inv_sqrt = vec![1.0; n];
+    let mut last_gain = 0.0f64;
     for k in 0..settings.max_iterations {
         let (mut sens, mut g) =
             match tr.derivatives(observer, k, &xh, &e, settings, last_step, None) {
@@ -135,6 +142,19 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             }
         }
         let du_c = min_norm_correction(n, &p, &c_act);
+        // The cost corrected to first order for the active constraints'
+        // residuals: what the point would cost once the correction step
+        // brought it onto them. Judged by it, cost bought with violation
+        // within the tolerance is no gain (a limit cycle on curved
+        // constraints otherwise: VLS-alfa's orbit).
+        let corrected = |t: &super::Eval| {
+            t.f - active
+                .iter()
+                .zip(&lam)
+                .map(|(&i, l)| l * t.c[i])
+                .sum::<f64>()
+        };
+        let f_corr = corrected(&e);
         let viol = tr.sc.violation(&e.c);
         let opt = kkt;
         tr.log(observer, k, &e, opt, last_step);
@@ -159,7 +179,13 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             if viol <= 1.0 && restarts < 5 {
                 restarts += 1;
                 small_changes = 0;
-                desired = 1e-3 * e.f.abs().max(1e-6);
+                // From the last gain achieved: near the optimum the
+                // starting size would only be refused again.
+                desired = if last_gain > 0.0 {
+                    1.5 * last_gain
+                } else {
+                    1e-3 * e.f.abs().max(1e-6)
+                };
             } else {
                 let msg = if viol > 1.0 {
                     "stalled: the cost no longer changes, constraints not met"
@@ -312,7 +338,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                         .total_cmp(&vb.max(1.0))
                         .then(a.2.f.total_cmp(&b.2.f))
                 } else {
-                    a.2.f.total_cmp(&b.2.f)
+                    corrected(&a.2).total_cmp(&corrected(&b.2))
                 }
             })
         else {
@@ -325,13 +351,22 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         if !targeting && viol <= 1.0 && v_corr > viol.max(1.0) && alpha == 0.0 && e.f <= et.f {
             small_changes += 1;
         }
-        let change = e.f - et.f;
-        if !targeting && change.abs() < 1e-7 * e.f.abs().max(1.0) {
+        let change = f_corr - corrected(&et);
+        // A step refused (the correction alone kept) is no evidence of
+        // convergence while the desired change is still above the cost
+        // tolerance: it only says that the step was too long.
+        let cost_tol = 1e-7 * e.f.abs().max(1.0);
+        if !targeting && change.abs() < cost_tol && (alpha > 0.0 || desired <= cost_tol) {
             small_changes += 1;
         } else {
             small_changes = 0;
         }
-        if !targeting {
+        if change > 0.0 {
+            last_gain = change;
+        }
+        // Off the constraints the trials are chosen for feasibility, and the
+        // corrected cost says nothing of the step's size: keep it.
+        if !targeting && !infeasible {
             desired = if change > 0.0 {
                 (1.5 * change).min(10.0 * desired)
             } else {
