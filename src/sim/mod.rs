@@ -3,8 +3,9 @@
 //!
 //! Each phase is integrated with fixed-step RK4 (POST's method) or adaptive
 //! Dormand–Prince 5(4). A phase ends when one of its end conditions is met;
-//! crossings are located by iterating the last step (Illinois regula falsi on
-//! the step length, to ~1e-12 of the step), so event states are smooth
+//! crossings are located by iterating the last step (inverse quadratic
+//! interpolation on the step length, bracketed, with Illinois regula falsi
+//! as the fallback; to ~1e-12 of the step), so event states are smooth
 //! functions of the inputs. Time-like events shorten the step to land exactly.
 //! Propellant depletion is located the same way and shuts the engines down;
 //! ground impact and a phase's time limit end the run with a status.
@@ -253,6 +254,24 @@ fn watched_axes<'a>(
 ) -> impl Iterator<Item = (usize, (&'a usize, &'a crate::models::aero::Axis))> {
     let axes = ph.segments.iter().zip(ph.vehicle.aero.axes());
     axes.enumerate().filter(|(k, _)| ph.axis_primary[*k] == *k)
+}
+
+/// The root in (0, h] of the parabola through `(t_p, g_p)` (t_p < 0),
+/// `(0, g0)` and `(h, g1)`, g0 and g1 of opposite signs.
+fn quadratic_root((t_p, g_p): (f64, f64), g0: f64, (h, g1): (f64, f64)) -> Option<f64> {
+    // q(τ) = g0 + s·τ + c·τ²
+    let c = ((g1 - g0) / h - (g0 - g_p) / -t_p) / (h - t_p);
+    let s = (g1 - g0) / h - c * h;
+    let disc = s * s - 4.0 * c * g0;
+    if !(disc >= 0.0 && c.is_finite() && s.is_finite()) {
+        return None;
+    }
+    let q = -0.5 * (s + disc.sqrt().copysign(s));
+    let roots = [q / c, g0 / q];
+    roots
+        .into_iter()
+        .filter(|r| *r > 0.0 && *r <= h)
+        .min_by(f64::total_cmp)
 }
 
 fn is_time(var: Var) -> bool {
@@ -643,7 +662,7 @@ impl Simulator {
         let mut ph_l = ph.clone();
         // Axes switched at once at the phase start (see below).
         let mut switched_at_start: Vec<usize> = Vec::with_capacity(ph.segments.len());
-        let mut split: Option<(Point, Point)> = None;
+        let mut split: Option<(Point, Point, (f64, Y))> = None;
         // Table-axis values at the point before `cur` (time NaN: none yet).
         let mut t_prev = f64::NAN;
         let mut axis_prev = vec![0.0; ph.segments.len()];
@@ -746,7 +765,18 @@ impl Simulator {
                 if !crossed(g0, g_end, e.dir) {
                     continue;
                 }
-                let (p, hs) = self.locate(ph, &cur, e, g0, hb, g_end, run);
+                // A table axis crossing over the whole step: the parabola
+                // through the previous point, `cur` and `next` puts the
+                // first probe far closer than the secant does.
+                let first = match e.kind {
+                    EvKind::Segment(k) if hb == h_used && t_prev.is_finite() => quadratic_root(
+                        (t_prev - cur.t, axis_prev[k] - e.target),
+                        g0,
+                        (h_used, g_end),
+                    ),
+                    _ => None,
+                };
+                let (p, hs) = self.locate(ph, &cur, e, (g0, first), hb, g_end, run);
                 best = Some((*e, p, hs));
             }
             // A table axis can leave its held segment and come back within the
@@ -778,14 +808,14 @@ impl Simulator {
                         .find(|(e, g0)| crossed(*g0, self.g(e, p), e.dir));
                     let Some((e, g0)) = earlier else { break };
                     let (e, g_end, h1) = (*e, self.g(e, p), *hp);
-                    let (q, hq) = self.locate(ph, &cur, &e, g0, h1, g_end, run);
+                    let (q, hq) = self.locate(ph, &cur, &e, (g0, None), h1, g_end, run);
                     best = Some((e, q, hq));
                 }
             }
             let Some((hit, mut p, _)) = best else {
                 let mut next = next;
-                if let Some((base, chain)) = split.take() {
-                    self.apply_split_correction(ph, &ph_l, &base, &chain, &mut next, run);
+                if let Some((base, chain, unsplit)) = split.take() {
+                    self.apply_split_correction(ph, &ph_l, &base, &chain, unsplit, &mut next, run);
                 }
                 if !pending.is_empty() {
                     // (Not expected: a held segment left without a sign change.)
@@ -824,15 +854,15 @@ impl Simulator {
                         ph_l.limiting = ph.limiting;
                         ph_l.burning = ph.burning;
                         ph_l.frozen = true;
-                        let chain = self.rk4(&ph_l, &cur, piece_end - cur.t, Some(piece_end), run);
-                        split = Some((cur.clone(), chain));
+                        // `p` is the located step from `cur` in these modes.
+                        split = Some((cur.clone(), p.clone(), (next.t, next.y)));
                     }
-                    Some((_, chain)) => {
+                    Some((_, chain, _)) => {
                         *chain = self.rk4(&ph_l, chain, piece_end - chain.t, Some(piece_end), run);
                     }
                 }
-            } else if let Some((base, chain)) = split.take() {
-                self.apply_split_correction(ph, &ph_l, &base, &chain, &mut p, run);
+            } else if let Some((base, chain, unsplit)) = split.take() {
+                self.apply_split_correction(ph, &ph_l, &base, &chain, unsplit, &mut p, run);
             }
             if opts.record {
                 run.trajectory.push(TrajectoryPoint {
@@ -1002,7 +1032,7 @@ impl Simulator {
                 };
                 let g0 = self.g(&ev, cur);
                 let g1 = self.g(&ev, &p);
-                let (q, hq) = self.locate(ph, cur, &ev, g0, tau, g1, run);
+                let (q, hq) = self.locate(ph, cur, &ev, (g0, None), tau, g1, run);
                 found = Some((ev, q, hq));
             }
         }
@@ -1074,12 +1104,14 @@ impl Simulator {
     /// (a table axis dipping across a breakpoint) changes the result by the
     /// physics of the dip (∝ width³) instead of by moving RK4 nodes (∝ √ of
     /// the input change), which kept the results from being smooth.
+    #[allow(clippy::too_many_arguments)]
     fn apply_split_correction(
         &self,
         ph: &PhaseRt,
         ph_l: &PhaseRt,
         base: &Point,
         chain: &Point,
+        unsplit: (f64, Y),
         end: &mut Point,
         run: &mut Run,
     ) {
@@ -1087,14 +1119,20 @@ impl Simulator {
         if t_e <= base.t {
             return;
         }
-        let full = self.rk4(ph_l, base, t_e - base.t, Some(t_e), run);
+        // The unsplit step is the one first tried from `base`, unless an
+        // event cut the grid step short.
+        let full = if unsplit.0 == t_e {
+            unsplit.1
+        } else {
+            self.rk4(ph_l, base, t_e - base.t, Some(t_e), run).y
+        };
         let last = if t_e > chain.t {
             self.rk4(ph_l, chain, t_e - chain.t, Some(t_e), run)
         } else {
             chain.clone()
         };
-        for i in 0..end.y.len() {
-            end.y[i] += full.y[i] - last.y[i];
+        for ((y, f), l) in end.y.iter_mut().zip(&full).zip(&last.y) {
+            *y += f - l;
         }
         end.f = end.ctx.eval(&self.env, ph, end.t, end.tp, &end.y);
         run.evaluations += 1;
@@ -1283,8 +1321,12 @@ impl Simulator {
         (p, e)
     }
 
-    /// Illinois regula falsi on the step length for the crossing of `ev`
-    /// within (0, h1]. Returns the point just past (or on) the crossing:
+    /// The crossing of `ev` within (0, h1], by bracketed inverse quadratic
+    /// interpolation on the step length (through the bracket's ends and the
+    /// point last dropped from it), Illinois regula falsi where it has no
+    /// usable estimate; `first`, when given, is the first probe (a table
+    /// axis's parabola through the last three points). Each probe is one
+    /// step from `cur`. Returns the point just past (or on) the crossing:
     /// to 1e-12 of the step for events, whose located state is a result; to
     /// 1e-7 for mode switches, where a switch δt late changes the state by
     /// the table's change of slope times δt² (RK4's own error is far larger).
@@ -1294,7 +1336,7 @@ impl Simulator {
         ph: &PhaseRt,
         cur: &Point,
         ev: &Ev,
-        g0: f64,
+        (g0, first): (f64, Option<f64>),
         h1: f64,
         g1: f64,
         run: &mut Run,
@@ -1307,12 +1349,16 @@ impl Simulator {
         // distances from them to the root.
         let (mut gb_true, mut ga_true) = (g1, g0);
         let mut pb: Option<Point> = None;
+        let mut dropped: Option<(f64, f64)> = None;
         let mut side = 0i8;
         for _ in 0..100 {
             if gb == 0.0 || (b - a) <= tol {
                 break;
             }
-            let mut h = b - gb * (b - a) / (gb - ga);
+            let mut h = match first {
+                Some(h) if pb.is_none() && a == 0.0 && h > 0.0 && h < b => h,
+                _ => b - gb * (b - a) / (gb - ga),
+            };
             // A negligible value at b: b is the root. A negligible value at a
             // reached by iterating: the root is just past a, so step twice the
             // secant distance from a to land on the crossed side. Bisect when
@@ -1337,12 +1383,37 @@ impl Simulator {
             if near_a {
                 let past = -2.0 * ga * (b - a) / (gb - ga);
                 h = a + past.max(0.25e-12 * h1).min(0.5 * (b - a));
-            } else if !(h > a && h < b) || ga.abs() < 1e-10 * gb.abs() {
+            } else if ga.abs() < 1e-10 * gb.abs() {
                 h = 0.5 * (a + b);
+            } else {
+                // Inverse quadratic interpolation through the bracket's ends
+                // and the point last dropped from it, where it lands inside.
+                if let Some((c, gc)) = dropped {
+                    let (fa, fb) = (ga_true, gb_true);
+                    if fa != fb && fa != gc && fb != gc {
+                        let q = a * fb * gc / ((fa - fb) * (fa - gc))
+                            + b * fa * gc / ((fb - fa) * (fb - gc))
+                            + c * fa * fb / ((gc - fa) * (gc - fb));
+                        // A switch's probe is aimed half a tolerance past
+                        // the estimate, so that a converged estimate lands on
+                        // the crossed side.
+                        if q > a && q < b {
+                            h = if switch && a > 0.0 {
+                                (q + 0.5 * tol).min(0.5 * (q + b))
+                            } else {
+                                q
+                            };
+                        }
+                    }
+                }
+                if !(h > a && h < b) {
+                    h = 0.5 * (a + b);
+                }
             }
             let p = self.fixed_step(ph, cur, h, None, run);
             let g = self.g(ev, &p);
             if crossed(ga, g, Direction::Any) || g == 0.0 {
+                dropped = Some((b, gb_true));
                 b = h;
                 gb = g;
                 gb_true = g;
@@ -1352,6 +1423,7 @@ impl Simulator {
                 }
                 side = -1;
             } else {
+                dropped = Some((a, ga_true));
                 a = h;
                 ga = g;
                 ga_true = g;
