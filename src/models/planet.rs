@@ -164,7 +164,7 @@ impl Planet {
         if self.equatorial_radius_m == self.polar_radius_m {
             p_m.norm() - self.equatorial_radius_m
         } else {
-            self.geodetic(p_m).1
+            self.heikkinen(p_m).0
         }
     }
 
@@ -179,11 +179,22 @@ impl Planet {
             let r = (rho * rho + z * z).sqrt();
             return (z.atan2(rho), r - a);
         }
+        let (h, (sin_like, cos_like)) = self.heikkinen(p_m);
+        (sin_like.atan2(cos_like), h)
+    }
+
+    /// Height above the spheroid and (y, x) whose `atan2` is the geodetic
+    /// latitude, of a planet-fixed position (oblate planet).
+    fn heikkinen(&self, p_m: &Vector3<f64>) -> (f64, (f64, f64)) {
+        let a = self.equatorial_radius_m;
+        let b = self.polar_radius_m;
+        let rho = (p_m.x * p_m.x + p_m.y * p_m.y).sqrt();
+        let z = p_m.z;
         let e2 = 1.0 - (b * b) / (a * a);
         let ep2 = (a * a) / (b * b) - 1.0;
         if rho < 1e-9 * a {
             // On the axis.
-            return (std::f64::consts::FRAC_PI_2.copysign(z), z.abs() - b);
+            return (z.abs() - b, (z.signum(), 0.0));
         }
         let f = 54.0 * b * b * z * z;
         let g = rho * rho + (1.0 - e2) * z * z - e2 * (a * a - b * b);
@@ -203,8 +214,7 @@ impl Planet {
         let v = (t * t + (1.0 - e2) * z * z).sqrt();
         let z0 = b * b * z / (a * v);
         let h = u * (1.0 - b * b / (a * v));
-        let lat = (z + ep2 * z0).atan2(rho);
-        (lat, h)
+        (h, (z + ep2 * z0, rho))
     }
 
     /// Planet-fixed position of a geodetic latitude/longitude (rad) and height (m).

@@ -265,7 +265,7 @@ impl Ctx {
                 self.euler = [a0, a1, a2];
                 self.steered_sideslip_bank = None;
                 let vb = self.body * self.v_air;
-                let n = vb.x.hypot(vb.z);
+                let n = (vb.x * vb.x + vb.z * vb.z).sqrt();
                 (self.alpha, self.alpha_sin_cos) = if self.airspeed > 1e-9 && n > 0.0 {
                     (vb.z.atan2(vb.x), (vb.z / n, vb.x / n))
                 } else {
@@ -303,8 +303,15 @@ impl Ctx {
         };
         let coeffs = {
             let me = &*self;
-            veh.aero
-                .body(self.alpha_sin_cos, |var| me.value(var, env), segments)
+            // The usual table axes without the catalogue's dispatch.
+            let value_of = |var| match var {
+                Var::Mach => me.mach,
+                Var::AlphaDeg => me.alpha,
+                Var::Altitude => me.altitude_m,
+                Var::DynamicPressure => me.q_pa,
+                _ => me.value(var, env),
+            };
+            veh.aero.body(self.alpha_sin_cos, value_of, segments)
         };
         self.coeffs = coeffs;
         let qs = self.q_pa * veh.reference_area_m2;
