@@ -1,5 +1,7 @@
 //! The shuttle ascent's forward-difference Jacobian (8 perturbed
-//! simulations): serially, and in parallel with rayon on all cores.
+//! simulations about the point last evaluated, as the solvers ask for them
+//! with `Nlp::eval_near`: each flies only from the phase its pitch rate
+//! belongs to): serially, and in parallel with rayon on all cores.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use post_opt::optim::Nlp;
@@ -10,7 +12,7 @@ use rayon::prelude::*;
 fn perturbed(nlp: &SimNlp, x0: &[f64], j: usize) -> Vec<f64> {
     let mut x = x0.to_vec();
     x[j] *= 1.0 + 1e-6;
-    nlp.eval(&x).map(|e| e.c).unwrap_or_default()
+    nlp.eval_near(x0, &x).map(|e| e.c).unwrap_or_default()
 }
 
 fn bench(c: &mut Criterion) {
@@ -20,6 +22,7 @@ fn bench(c: &mut Criterion) {
     let (_, file) = parse_toml("shuttle_ascent.toml", &text).expect("parse");
     let nlp = SimNlp::new("shuttle_ascent.toml", &text, &file).expect("optimize section");
     let x0: Vec<f64> = nlp.variables().iter().map(|v| v.initial).collect();
+    nlp.eval(&x0).expect("base point");
     let mut group = c.benchmark_group("shuttle_jacobian");
     group.bench_function("serial", |b| {
         b.iter(|| {
@@ -32,6 +35,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             (0..x0.len())
                 .into_par_iter()
+                .with_max_len(1)
                 .map(|j| perturbed(&nlp, &x0, j))
                 .collect::<Vec<_>>()
         })

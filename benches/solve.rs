@@ -1,6 +1,6 @@
-//! Optimization speed on the shuttle ascent: one black-box evaluation (edit
-//! the file struct, rebuild, fly) and the whole SQP solve from the POST pitch
-//! rates (the Jacobian alone: `benches/jacobian.rs`).
+//! Optimization speed on the shuttle ascent: one black-box evaluation at a
+//! new point (patch the built problem, fly) and the whole SQP solve from the
+//! POST pitch rates (the Jacobian alone: `benches/jacobian.rs`).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use post_opt::optim::{self, Nlp};
@@ -14,7 +14,18 @@ fn bench(c: &mut Criterion) {
     let (_, file) = parse_toml("shuttle_ascent.toml", &text).expect("parse");
     let nlp = SimNlp::new("shuttle_ascent.toml", &text, &file).expect("optimize section");
     let x0: Vec<f64> = nlp.variables().iter().map(|v| v.initial).collect();
-    c.bench_function("nlp_eval", |b| b.iter(|| nlp.eval(&x0).expect("eval")));
+    // A new point each time (the first pitch rate alternates): everything
+    // after the first phase is flown; the same point again would reuse the
+    // kept run's phases.
+    let mut x1 = x0.clone();
+    x1[0] *= 1.0 + 1e-3;
+    let mut flip = false;
+    c.bench_function("nlp_eval", |b| {
+        b.iter(|| {
+            flip = !flip;
+            nlp.eval(if flip { &x0 } else { &x1 }).expect("eval")
+        })
+    });
     let mut group = c.benchmark_group("solve");
     group.sample_size(10);
     group.bench_function("shuttle_sqp", |b| {

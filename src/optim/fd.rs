@@ -43,11 +43,13 @@ pub(crate) fn sensitivities(
     let m = base.c.len();
     let columns: Vec<Result<(Vec<f64>, usize), EvalError>> = (0..n)
         .into_par_iter()
+        // One task per column: their costs may differ widely (`Nlp::eval_near`).
+        .with_max_len(1)
         .map(|j| {
             let at = |h: f64| -> Result<Eval, EvalError> {
                 let mut x = xh.to_vec();
                 x[j] += h;
-                p.eval(&x)
+                p.eval_near(xh, &x)
             };
             let h = rel_step * xh[j].abs().max(1.0);
             match kind {
@@ -115,13 +117,14 @@ pub(crate) fn hessians(
     }
     let values: Vec<Result<Vec<f64>, EvalError>> = pairs
         .par_iter()
+        .with_max_len(1)
         .map(|&(i, j)| {
             let mut x = xh.to_vec();
             x[i] += steps[i];
             if j != usize::MAX {
                 x[j] += steps[j];
             }
-            let e = p.eval(&x)?;
+            let e = p.eval_near(xh, &x)?;
             let mut v = Vec::with_capacity(m + 1);
             v.push(e.f);
             v.extend(e.c);

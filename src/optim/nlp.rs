@@ -81,6 +81,14 @@ pub trait Nlp: Sync {
     fn objective(&self) -> Option<&ObjInfo>;
     /// Evaluates at `x` (unscaled). Must not panic.
     fn eval(&self, x: &[f64]) -> Result<Eval, EvalError>;
+    /// Evaluates at `x`, a point near `base` (a finite-difference
+    /// perturbation of a point evaluated before, possibly from several
+    /// threads at once). Must give exactly what [`Nlp::eval`] gives; an
+    /// implementation may use `base` to do less work.
+    fn eval_near(&self, base: &[f64], x: &[f64]) -> Result<Eval, EvalError> {
+        let _ = base;
+        self.eval(x)
+    }
 }
 
 /// Scaled view of an [`Nlp`]: x̂ = x / typical, ĉ = c / scale, f̂ = f / f_scale.
@@ -124,6 +132,18 @@ impl<'a> Scaled<'a> {
     /// Scaled evaluation.
     pub fn eval(&self, xh: &[f64]) -> Result<Eval, EvalError> {
         let e = self.nlp.eval(&self.unscale(xh))?;
+        if !e.f.is_finite() || e.c.iter().any(|v| !v.is_finite()) {
+            return Err(EvalError("non-finite objective or constraint".into()));
+        }
+        Ok(Eval {
+            f: e.f / self.fs,
+            c: e.c.iter().zip(&self.cs).map(|(c, s)| c / s).collect(),
+        })
+    }
+
+    /// [`Scaled::eval`] at `xh`, near `base` (see [`Nlp::eval_near`]).
+    pub fn eval_near(&self, base: &[f64], xh: &[f64]) -> Result<Eval, EvalError> {
+        let e = self.nlp.eval_near(&self.unscale(base), &self.unscale(xh))?;
         if !e.f.is_finite() || e.c.iter().any(|v| !v.is_finite()) {
             return Err(EvalError("non-finite objective or constraint".into()));
         }

@@ -15,7 +15,7 @@ use crate::optim::{
     ConInfo, ConKind, Eval, EvalError, FdKind, Method, Nlp, ObjInfo, Settings, VarInfo,
 };
 use crate::sim::vars::Var;
-use crate::sim::{Run, RunOptions, RunStatus, Simulator};
+use crate::sim::{Kept, Run, RunOptions, RunStatus, SimError, Simulator};
 
 /// `[optimize]`.
 #[derive(Clone, Debug, Default, Deserialize, Serialize)]
@@ -565,6 +565,58 @@ pub struct SimNlp {
     prebuilt: Option<Prebuilt>,
     /// Solver settings from the file.
     pub settings: Settings,
+    /// The last point run, to fly nearby points from.
+    reuse: ReuseCache,
+}
+
+/// The points a [`SimNlp`] last ran through [`SimNlp::run_at`] (the newest
+/// first, a line search's worth), with their simulators and kept runs. Read
+/// by the threads of a finite-difference batch; what it holds decides only
+/// how much is flown, never the result. A clone starts empty.
+#[derive(Default)]
+struct ReuseCache(std::sync::Mutex<Vec<KeptPoint>>);
+
+type KeptPoint = (Vec<f64>, std::sync::Arc<(Simulator, Kept)>);
+
+impl ReuseCache {
+    const CAPACITY: usize = 8;
+
+    /// The newest point, or the one nearest to `x`.
+    fn get(&self, x: Option<&[f64]>) -> Option<KeptPoint> {
+        let g = self.0.lock().ok()?;
+        let distance = |k: &[f64], x: &[f64]| {
+            k.iter()
+                .zip(x)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+        };
+        match x {
+            None => g.first().cloned(),
+            Some(x) => g
+                .iter()
+                .min_by(|a, b| distance(&a.0, x).total_cmp(&distance(&b.0, x)))
+                .cloned(),
+        }
+    }
+    fn set(&self, x: Vec<f64>, v: std::sync::Arc<(Simulator, Kept)>) {
+        if let Ok(mut g) = self.0.lock() {
+            g.retain(|(k, _)| *k != x);
+            g.insert(0, (x, v));
+            g.truncate(Self::CAPACITY);
+        }
+    }
+}
+
+impl Clone for ReuseCache {
+    fn clone(&self) -> Self {
+        ReuseCache::default()
+    }
+}
+
+impl std::fmt::Debug for ReuseCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("ReuseCache")
+    }
 }
 
 /// A problem built once, for variables that are copied verbatim into it:
@@ -849,6 +901,7 @@ impl SimNlp {
             record,
             prebuilt: None,
             settings,
+            reuse: ReuseCache::default(),
         })
         .map(|mut nlp| {
             nlp.prebuilt = Prebuilt::of(&nlp);
@@ -899,11 +952,62 @@ impl SimNlp {
         let problem = self
             .problem_for_run(x)
             .map_err(|e| EvalError(e.to_string()))?;
-        Simulator::new(problem)
-            .run(RunOptions {
-                record: record || self.record,
+        let sim = Simulator::new(problem);
+        let fail = |e: SimError| EvalError(e.to_string());
+        if record || self.record {
+            return sim.run(RunOptions { record: true }).map_err(fail);
+        }
+        let last = self.reuse.get(None);
+        let (run, kept) = sim
+            .run_kept(last.as_ref().map(|l| (&l.1.0, &l.1.1)))
+            .map_err(fail)?;
+        self.reuse.set(x.to_vec(), std::sync::Arc::new((sim, kept)));
+        Ok(run)
+    }
+
+    /// [`SimNlp::run_at`] for a point near `base` (a finite-difference
+    /// perturbation of a point run before): flown from the first phase that
+    /// differs from the kept run nearest to `base`; the earlier phases are
+    /// that run's, bit for bit. Keeps nothing.
+    fn run_near(&self, base: &[f64], x: &[f64]) -> Result<Run, EvalError> {
+        let problem = self
+            .problem_for_run(x)
+            .map_err(|e| EvalError(e.to_string()))?;
+        let sim = Simulator::new(problem);
+        let last = self.reuse.get(Some(base));
+        match last {
+            Some((_, b)) if !self.record => sim.run_reusing(&b.0, &b.1).map(|(run, _)| run),
+            _ => sim.run(RunOptions {
+                record: self.record,
+            }),
+        }
+        .map_err(|e| EvalError(e.to_string()))
+    }
+
+    /// The objective (minimization form) and constraint values of a run.
+    fn eval_run(&self, run: &Run) -> Result<Eval, EvalError> {
+        let (obj, vals) = self.outputs(run)?;
+        let f = match (&self.objective, obj) {
+            (Some((_, info)), Some(v)) => {
+                if info.maximize {
+                    -v
+                } else {
+                    v
+                }
+            }
+            _ => 0.0,
+        };
+        let c = self
+            .cons
+            .iter()
+            .zip(vals)
+            .map(|((_, form), v)| match form {
+                ConForm::Eq(t) => v - t,
+                ConForm::Min(lo) => lo - v,
+                ConForm::Max(hi) => v - hi,
             })
-            .map_err(|e| EvalError(e.to_string()))
+            .collect();
+        Ok(Eval { f, c })
     }
 
     /// Display value of an output in a run.
@@ -986,29 +1090,10 @@ impl Nlp for SimNlp {
         self.objective.as_ref().map(|(_, i)| i)
     }
     fn eval(&self, x: &[f64]) -> Result<Eval, EvalError> {
-        let run = self.run_at(x, self.record)?;
-        let (obj, vals) = self.outputs(&run)?;
-        let f = match (&self.objective, obj) {
-            (Some((_, info)), Some(v)) => {
-                if info.maximize {
-                    -v
-                } else {
-                    v
-                }
-            }
-            _ => 0.0,
-        };
-        let c = self
-            .cons
-            .iter()
-            .zip(vals)
-            .map(|((_, form), v)| match form {
-                ConForm::Eq(t) => v - t,
-                ConForm::Min(lo) => lo - v,
-                ConForm::Max(hi) => v - hi,
-            })
-            .collect();
-        Ok(Eval { f, c })
+        self.eval_run(&self.run_at(x, self.record)?)
+    }
+    fn eval_near(&self, base: &[f64], x: &[f64]) -> Result<Eval, EvalError> {
+        self.eval_run(&self.run_near(base, x)?)
     }
 }
 

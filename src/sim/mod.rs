@@ -194,6 +194,23 @@ impl Run {
     }
 }
 
+/// The state at the start of one phase of a run.
+#[derive(Clone, Debug)]
+pub struct PhaseStart {
+    t: f64,
+    y: Y,
+    /// The previous phase's end (steering continuity).
+    prev: Option<Ctx>,
+}
+
+/// What a run keeps so that variations of its problem can be flown from
+/// the first phase they change (see [`Simulator::run_reusing`]).
+#[derive(Clone, Debug)]
+pub struct Kept {
+    phases: Vec<PhaseOutcome>,
+    starts: Vec<PhaseStart>,
+}
+
 /// Run options.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RunOptions {
@@ -366,6 +383,73 @@ impl Simulator {
 
     /// Flies all phases.
     pub fn run(&self, opts: RunOptions) -> Result<Run, SimError> {
+        self.fly(None, opts, None)
+    }
+
+    /// Flies all phases without recording (reusing what it shares with
+    /// `base`, as [`Simulator::run_reusing`] does) and keeps the state at
+    /// each phase start, for later runs to reuse.
+    pub fn run_kept(&self, base: Option<(&Simulator, &Kept)>) -> Result<(Run, Kept), SimError> {
+        let first = base.map_or(0, |(b, k)| self.shared_phases(b, k));
+        let mut starts = Vec::with_capacity(self.problem.phases.len());
+        let from = match base {
+            Some((_, k)) if first > 0 => {
+                starts.extend_from_slice(&k.starts[..first]);
+                Some((k, first))
+            }
+            _ => None,
+        };
+        let run = self.fly(from, RunOptions::default(), Some(&mut starts))?;
+        let kept = Kept {
+            phases: run.phases.clone(),
+            starts,
+        };
+        Ok((run, kept))
+    }
+
+    /// Flies this problem without recording, taking the phases it shares
+    /// with `base` (everything outside the phases equal, and the phases
+    /// before the first that differs) from `kept`, a [`Simulator::run_kept`]
+    /// of `base`: the result is the same, bit for bit, as [`Simulator::run`]
+    /// gives. `evaluations` counts only the derivative evaluations of the
+    /// phases flown. Also returns the index of the first phase flown.
+    pub fn run_reusing(&self, base: &Simulator, kept: &Kept) -> Result<(Run, usize), SimError> {
+        let first = self.shared_phases(base, kept);
+        if first == 0 {
+            return Ok((self.run(RunOptions::default())?, 0));
+        }
+        let run = self.fly(Some((kept, first)), RunOptions::default(), None)?;
+        Ok((run, first))
+    }
+
+    /// The phase [`Simulator::run_reusing`] would start flying at (0: all).
+    pub fn shared_phases(&self, base: &Simulator, kept: &Kept) -> usize {
+        let (a, b) = (&self.problem, &base.problem);
+        let shared = if a.planet == b.planet
+            && a.atmosphere == b.atmosphere
+            && a.wind == b.wind
+            && a.launch == b.launch
+            && a.vehicles == b.vehicles
+        {
+            a.phases
+                .iter()
+                .zip(&b.phases)
+                .take_while(|(p, q)| p == q)
+                .count()
+        } else {
+            0
+        };
+        shared.min(kept.starts.len().saturating_sub(1))
+    }
+
+    /// Flies from phase 0, or from the start of phase `first` of `kept`;
+    /// pushes the state at each phase start to `starts` when given.
+    fn fly(
+        &self,
+        from: Option<(&Kept, usize)>,
+        opts: RunOptions,
+        mut starts: Option<&mut Vec<PhaseStart>>,
+    ) -> Result<Run, SimError> {
         let mut run = Run {
             status: RunStatus::Completed,
             phases: Vec::with_capacity(self.problem.phases.len()),
@@ -375,7 +459,20 @@ impl Simulator {
         let mut t = 0.0;
         let mut y = self.y0;
         let mut prev: Option<Ctx> = None;
-        for (pi, phase) in self.problem.phases.iter().enumerate() {
+        let mut first = 0;
+        if let Some((kept, i)) = from {
+            let s = &kept.starts[i];
+            run.phases.extend_from_slice(&kept.phases[..i]);
+            (t, y, prev, first) = (s.t, s.y, s.prev.clone(), i);
+        }
+        for (pi, phase) in self.problem.phases.iter().enumerate().skip(first) {
+            if let Some(starts) = starts.as_deref_mut() {
+                starts.push(PhaseStart {
+                    t,
+                    y,
+                    prev: prev.clone(),
+                });
+            }
             let vehicle = &self.problem.vehicles[phase.vehicle];
             if pi == 0 || phase.reload_propellant {
                 y[6] = vehicle.propellant_mass_kg;
