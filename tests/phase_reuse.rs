@@ -99,3 +99,28 @@ fn evaluations_near_a_point_equal_fresh_evaluations() {
         );
     }
 }
+
+#[test]
+fn successive_evaluations_reuse_each_other_and_equal_fresh_ones() {
+    // As an outside optimizer's finite differences arrive on `post-opt
+    // eval`: one point after another through `eval`.
+    let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
+    let (_, file) = parse_toml("shuttle_ascent.toml", &text).unwrap();
+    let nlp = SimNlp::new("shuttle_ascent.toml", &text, &file).unwrap();
+    let x0: Vec<f64> = nlp.variables().iter().map(|v| v.initial).collect();
+    let mut points = vec![x0.clone()];
+    for j in (0..x0.len()).rev() {
+        let mut x = x0.clone();
+        x[j] -= 2e-4;
+        points.push(x);
+    }
+    for (k, x) in points.iter().enumerate() {
+        let e = nlp.eval(x).unwrap();
+        let fresh = SimNlp::new("shuttle_ascent.toml", &text, &file)
+            .unwrap()
+            .eval(x)
+            .unwrap();
+        assert_eq!(e, fresh, "point {k}");
+        assert_eq!(e.f.to_bits(), fresh.f.to_bits(), "point {k}");
+    }
+}

@@ -569,36 +569,32 @@ pub struct SimNlp {
     reuse: ReuseCache,
 }
 
-/// The points a [`SimNlp`] last ran through [`SimNlp::run_at`] (the newest
-/// first, a line search's worth), with their simulators and kept runs. Read
-/// by the threads of a finite-difference batch; what it holds decides only
-/// how much is flown, never the result. A clone starts empty.
+/// The runs a [`SimNlp`] last flew through [`SimNlp::run_at`] (the newest
+/// first, a line search's worth), with their simulators, by point. Read by
+/// the threads of a finite-difference batch; what it holds decides only how
+/// much is flown, never the result. A clone starts empty.
 #[derive(Default)]
 struct ReuseCache(std::sync::Mutex<Vec<KeptPoint>>);
 
-type KeptPoint = (Vec<f64>, std::sync::Arc<(Simulator, Kept)>);
+type KeptRun = std::sync::Arc<(Simulator, Kept)>;
+type KeptPoint = (Vec<f64>, KeptRun);
 
 impl ReuseCache {
     const CAPACITY: usize = 8;
 
-    /// The newest point, or the one nearest to `x`.
-    fn get(&self, x: Option<&[f64]>) -> Option<KeptPoint> {
+    /// The kept run sharing the most phases with `sim` (the newest of equals).
+    fn best_for(&self, sim: &Simulator) -> Option<KeptRun> {
         let g = self.0.lock().ok()?;
-        let distance = |k: &[f64], x: &[f64]| {
-            k.iter()
-                .zip(x)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max)
-        };
-        match x {
-            None => g.first().cloned(),
-            Some(x) => g
-                .iter()
-                .min_by(|a, b| distance(&a.0, x).total_cmp(&distance(&b.0, x)))
-                .cloned(),
+        let mut best: Option<(usize, &KeptRun)> = None;
+        for (_, k) in g.iter() {
+            let shared = sim.shared_phases(&k.0, &k.1);
+            if shared > 0 && best.is_none_or(|(s, _)| shared > s) {
+                best = Some((shared, k));
+            }
         }
+        best.map(|(_, k)| k.clone())
     }
-    fn set(&self, x: Vec<f64>, v: std::sync::Arc<(Simulator, Kept)>) {
+    fn set(&self, x: Vec<f64>, v: KeptRun) {
         if let Ok(mut g) = self.0.lock() {
             g.retain(|(k, _)| *k != x);
             g.insert(0, (x, v));
@@ -957,26 +953,24 @@ impl SimNlp {
         if record || self.record {
             return sim.run(RunOptions { record: true }).map_err(fail);
         }
-        let last = self.reuse.get(None);
+        let base = self.reuse.best_for(&sim);
         let (run, kept) = sim
-            .run_kept(last.as_ref().map(|l| (&l.1.0, &l.1.1)))
+            .run_kept(base.as_ref().map(|b| (&b.0, &b.1)))
             .map_err(fail)?;
         self.reuse.set(x.to_vec(), std::sync::Arc::new((sim, kept)));
         Ok(run)
     }
 
-    /// [`SimNlp::run_at`] for a point near `base` (a finite-difference
-    /// perturbation of a point run before): flown from the first phase that
-    /// differs from the kept run nearest to `base`; the earlier phases are
-    /// that run's, bit for bit. Keeps nothing.
-    fn run_near(&self, base: &[f64], x: &[f64]) -> Result<Run, EvalError> {
+    /// [`SimNlp::run_at`] for a point near one run before (a
+    /// finite-difference perturbation), keeping nothing: perturbations do
+    /// not push the points they are taken about out of the kept runs.
+    fn run_near(&self, x: &[f64]) -> Result<Run, EvalError> {
         let problem = self
             .problem_for_run(x)
             .map_err(|e| EvalError(e.to_string()))?;
         let sim = Simulator::new(problem);
-        let last = self.reuse.get(Some(base));
-        match last {
-            Some((_, b)) if !self.record => sim.run_reusing(&b.0, &b.1).map(|(run, _)| run),
+        match self.reuse.best_for(&sim) {
+            Some(b) if !self.record => sim.run_reusing(&b.0, &b.1).map(|(run, _)| run),
             _ => sim.run(RunOptions {
                 record: self.record,
             }),
@@ -1092,8 +1086,8 @@ impl Nlp for SimNlp {
     fn eval(&self, x: &[f64]) -> Result<Eval, EvalError> {
         self.eval_run(&self.run_at(x, self.record)?)
     }
-    fn eval_near(&self, base: &[f64], x: &[f64]) -> Result<Eval, EvalError> {
-        self.eval_run(&self.run_near(base, x)?)
+    fn eval_near(&self, _base: &[f64], x: &[f64]) -> Result<Eval, EvalError> {
+        self.eval_run(&self.run_near(x)?)
     }
 }
 
