@@ -14,16 +14,14 @@ fn bench(c: &mut Criterion) {
     let (_, file) = parse_toml("shuttle_ascent.toml", &text).expect("parse");
     let nlp = SimNlp::new("shuttle_ascent.toml", &text, &file).expect("optimize section");
     let x0: Vec<f64> = nlp.variables().iter().map(|v| v.initial).collect();
-    // A new point each time (the first pitch rate alternates): everything
-    // after the first phase is flown; the same point again would reuse the
-    // kept run's phases.
-    let mut x1 = x0.clone();
-    x1[0] *= 1.0 + 1e-3;
-    let mut flip = false;
+    // A new point each time (the first pitch rate moves by 1e-12 of itself):
+    // everything after the first phase is flown; a point run before would
+    // reuse the kept run's phases.
+    let mut x = x0.clone();
     c.bench_function("nlp_eval", |b| {
         b.iter(|| {
-            flip = !flip;
-            nlp.eval(if flip { &x0 } else { &x1 }).expect("eval")
+            x[0] *= 1.0 + 1e-12;
+            nlp.eval(&x).expect("eval")
         })
     });
     let mut group = c.benchmark_group("solve");

@@ -584,9 +584,10 @@ impl ReuseCache {
 
     /// The kept run sharing the most phases with `sim` (the newest of equals).
     fn best_for(&self, sim: &Simulator) -> Option<KeptRun> {
-        let g = self.0.lock().ok()?;
+        // Compared outside the lock: the threads of a batch do this at once.
+        let runs: Vec<KeptRun> = self.0.lock().ok()?.iter().map(|(_, k)| k.clone()).collect();
         let mut best: Option<(usize, &KeptRun)> = None;
-        for (_, k) in g.iter() {
+        for k in &runs {
             let shared = sim.shared_phases(&k.0, &k.1);
             if shared > 0 && best.is_none_or(|(s, _)| shared > s) {
                 best = Some((shared, k));
