@@ -265,7 +265,7 @@ impl Ctx {
                 self.euler = [a0, a1, a2];
                 self.steered_sideslip_bank = None;
                 let vb = self.body * self.v_air;
-                let n = (vb.x * vb.x + vb.z * vb.z).sqrt();
+                let n = vb.x.hypot(vb.z);
                 (self.alpha, self.alpha_sin_cos) = if self.airspeed > 1e-9 && n > 0.0 {
                     (vb.z.atan2(vb.x), (vb.z / n, vb.x / n))
                 } else {
