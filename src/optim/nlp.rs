@@ -131,19 +131,16 @@ impl<'a> Scaled<'a> {
 
     /// Scaled evaluation.
     pub fn eval(&self, xh: &[f64]) -> Result<Eval, EvalError> {
-        let e = self.nlp.eval(&self.unscale(xh))?;
-        if !e.f.is_finite() || e.c.iter().any(|v| !v.is_finite()) {
-            return Err(EvalError("non-finite objective or constraint".into()));
-        }
-        Ok(Eval {
-            f: e.f / self.fs,
-            c: e.c.iter().zip(&self.cs).map(|(c, s)| c / s).collect(),
-        })
+        self.scaled(self.nlp.eval(&self.unscale(xh))?)
     }
 
     /// [`Scaled::eval`] at `xh`, near `base` (see [`Nlp::eval_near`]).
     pub fn eval_near(&self, base: &[f64], xh: &[f64]) -> Result<Eval, EvalError> {
-        let e = self.nlp.eval_near(&self.unscale(base), &self.unscale(xh))?;
+        self.scaled(self.nlp.eval_near(&self.unscale(base), &self.unscale(xh))?)
+    }
+
+    /// An unscaled evaluation in scaled units; non-finite values are an error.
+    fn scaled(&self, e: Eval) -> Result<Eval, EvalError> {
         if !e.f.is_finite() || e.c.iter().any(|v| !v.is_finite()) {
             return Err(EvalError("non-finite objective or constraint".into()));
         }

@@ -565,7 +565,7 @@ pub struct SimNlp {
     prebuilt: Option<Prebuilt>,
     /// Solver settings from the file.
     pub settings: Settings,
-    /// The last point run, to fly nearby points from.
+    /// The runs last flown, to fly nearby points from.
     reuse: ReuseCache,
 }
 
