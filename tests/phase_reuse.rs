@@ -71,11 +71,16 @@ fn a_change_outside_the_phases_flies_everything() {
     assert_eq!(reused.evaluations, full.evaluations);
 }
 
-#[test]
-fn evaluations_near_a_point_equal_fresh_evaluations() {
+/// The shuttle problem's NLP; each call a fresh one (nothing kept).
+fn shuttle_nlp() -> SimNlp {
     let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
     let (_, file) = parse_toml("shuttle_ascent.toml", &text).unwrap();
-    let nlp = SimNlp::new("shuttle_ascent.toml", &text, &file).unwrap();
+    SimNlp::new("shuttle_ascent.toml", &text, &file).unwrap()
+}
+
+#[test]
+fn evaluations_near_a_point_equal_fresh_evaluations() {
+    let nlp = shuttle_nlp();
     let x0: Vec<f64> = nlp.variables().iter().map(|v| v.initial).collect();
     nlp.eval(&x0).unwrap();
     for j in 0..x0.len() {
@@ -83,10 +88,7 @@ fn evaluations_near_a_point_equal_fresh_evaluations() {
         x[j] += 1e-4;
         let near = nlp.eval_near(&x0, &x).unwrap();
         // A fresh NLP has nothing kept: it flies everything.
-        let fresh = SimNlp::new("shuttle_ascent.toml", &text, &file)
-            .unwrap()
-            .eval(&x)
-            .unwrap();
+        let fresh = shuttle_nlp().eval(&x).unwrap();
         assert_eq!(near.f.to_bits(), fresh.f.to_bits(), "variable {j}");
         assert!(
             near.c
@@ -104,9 +106,7 @@ fn evaluations_near_a_point_equal_fresh_evaluations() {
 fn successive_evaluations_reuse_each_other_and_equal_fresh_ones() {
     // As an outside optimizer's finite differences arrive on `post-opt
     // eval`: one point after another through `eval`.
-    let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
-    let (_, file) = parse_toml("shuttle_ascent.toml", &text).unwrap();
-    let nlp = SimNlp::new("shuttle_ascent.toml", &text, &file).unwrap();
+    let nlp = shuttle_nlp();
     let x0: Vec<f64> = nlp.variables().iter().map(|v| v.initial).collect();
     let mut points = vec![x0.clone()];
     for j in (0..x0.len()).rev() {
@@ -116,10 +116,7 @@ fn successive_evaluations_reuse_each_other_and_equal_fresh_ones() {
     }
     for (k, x) in points.iter().enumerate() {
         let e = nlp.eval(x).unwrap();
-        let fresh = SimNlp::new("shuttle_ascent.toml", &text, &file)
-            .unwrap()
-            .eval(x)
-            .unwrap();
+        let fresh = shuttle_nlp().eval(x).unwrap();
         assert_eq!(e, fresh, "point {k}");
         assert_eq!(e.f.to_bits(), fresh.f.to_bits(), "point {k}");
     }

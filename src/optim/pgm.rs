@@ -207,17 +207,23 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         let du_o: Vec<f64> = du_o.iter().zip(&w_inv_sqrt).map(|(d, w)| d * w).collect();
         let cap = settings.max_step;
         let (lower, upper) = (tr.sc.lower.clone(), tr.sc.upper.clone());
-        let trial = |alpha: f64| -> Vec<f64> {
-            let mut d: Vec<f64> = du_c.iter().zip(&du_o).map(|(a, b)| a + alpha * b).collect();
+        // `from + d`, d scaled down to the cap (direction kept), within the bounds.
+        let step_from = |from: &[f64], mut d: Vec<f64>| -> Vec<f64> {
             let dn = norm_inf(&d);
             if dn > cap {
                 d.iter_mut().for_each(|v| *v *= cap / dn);
             }
-            xh.iter()
+            from.iter()
                 .zip(&d)
                 .enumerate()
                 .map(|(j, (x, di))| (x + di).clamp(lower[j], upper[j]))
                 .collect()
+        };
+        let trial = |alpha: f64| -> Vec<f64> {
+            step_from(
+                &xh,
+                du_c.iter().zip(&du_o).map(|(a, b)| a + alpha * b).collect(),
+            )
         };
         let mut tried: Vec<(f64, Vec<f64>, super::Eval)> = Vec::new();
         let alphas: &[f64] = if targeting {
@@ -236,21 +242,12 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             // brings the trial back before it is judged.
             if a > 0.0 && !active.is_empty() && tr.sc.violation(&et.c) > 0.1 {
                 let c_t: Vec<f64> = active.iter().map(|&i| et.c[i]).collect();
-                let mut d: Vec<f64> = min_norm_correction(n, &p, &c_t)
+                let d: Vec<f64> = min_norm_correction(n, &p, &c_t)
                     .iter()
                     .zip(&w_inv_sqrt)
                     .map(|(dj, w)| dj * w)
                     .collect();
-                let dn = norm_inf(&d);
-                if dn > cap {
-                    d.iter_mut().for_each(|v| *v *= cap / dn);
-                }
-                let xr: Vec<f64> = xt
-                    .iter()
-                    .zip(&d)
-                    .enumerate()
-                    .map(|(j, (x, dj))| (x + dj).clamp(lower[j], upper[j]))
-                    .collect();
+                let xr = step_from(&xt, d);
                 tr.evaluations += 1;
                 if let Ok(er) = tr.sc.eval(&xr) {
                     tr.offer(&xr, &er);
