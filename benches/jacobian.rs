@@ -1,13 +1,14 @@
 //! The shuttle ascent's forward-difference Jacobian (8 perturbed
 //! simulations about the point last evaluated, as the solvers ask for them
 //! with `Nlp::eval_near`: each flies only from the phase its pitch rate
-//! belongs to): serially, and in parallel with rayon on all cores.
+//! belongs to): serially, and in parallel with rayon on all cores in the
+//! solvers' order of work (`fd::Schedule`: the dearest columns first).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use post_opt::optim::Nlp;
+use post_opt::optim::fd::Schedule;
 use post_opt::problem::build::parse_toml;
 use post_opt::problem::optimize::SimNlp;
-use rayon::prelude::*;
 
 fn perturbed(nlp: &SimNlp, x0: &[f64], j: usize) -> Vec<f64> {
     let mut x = x0.to_vec();
@@ -31,14 +32,9 @@ fn bench(c: &mut Criterion) {
                 .collect::<Vec<_>>()
         })
     });
+    let schedule = Schedule::new();
     group.bench_function("rayon", |b| {
-        b.iter(|| {
-            (0..x0.len())
-                .into_par_iter()
-                .with_max_len(1)
-                .map(|j| perturbed(&nlp, &x0, j))
-                .collect::<Vec<_>>()
-        })
+        b.iter(|| schedule.run(x0.len(), |j| perturbed(&nlp, &x0, j)))
     });
     group.finish();
 }

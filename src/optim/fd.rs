@@ -3,9 +3,72 @@
 //! is independent and results are gathered in index order, so the Jacobian is
 //! bitwise identical for any thread count.
 
-use rayon::prelude::*;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
 
 use super::nlp::{Eval, EvalError, Scaled};
+
+/// Runs a batch of independent evaluations on the rayon pool, the dearest
+/// first. Perturbing one variable of a simulation may cost a fraction of
+/// another's (`Nlp::eval_near` flies only what changed), and a batch is a
+/// handful of tasks: in index order the last dear one can leave a core
+/// idle. The schedule remembers how long each task of the last batch took
+/// and hands tasks out from one queue in that order. What it remembers
+/// decides only the order of work, never a result: results are returned in
+/// index order.
+#[derive(Debug, Default)]
+pub struct Schedule {
+    seconds: Mutex<Vec<f64>>,
+}
+
+impl Schedule {
+    /// A schedule with no timings yet (the first batch runs in index order).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// `task(0..n)` on all threads of the current rayon pool; `None` only if a
+    /// task could not be run (a panic in a task propagates instead).
+    pub fn run<T: Send>(&self, n: usize, task: impl Fn(usize) -> T + Sync) -> Option<Vec<T>> {
+        let mut order: Vec<usize> = (0..n).collect();
+        if let Ok(last) = self.seconds.lock()
+            && last.len() == n
+        {
+            // Stable: ties (and a first batch) keep index order.
+            order.sort_by(|&a, &b| last[b].total_cmp(&last[a]));
+        }
+        let next = AtomicUsize::new(0);
+        let slots: Vec<Mutex<Option<(T, f64)>>> = (0..n).map(|_| Mutex::new(None)).collect();
+        let work = || {
+            while let Some(&j) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+                let start = Instant::now();
+                let v = task(j);
+                if let Ok(mut slot) = slots[j].lock() {
+                    *slot = Some((v, start.elapsed().as_secs_f64()));
+                }
+            }
+        };
+        rayon::scope(|s| {
+            for _ in 1..rayon::current_num_threads().min(n) {
+                s.spawn(|_| work());
+            }
+            work();
+        });
+        let done: Vec<(T, f64)> = slots
+            .into_iter()
+            .map(|slot| slot.into_inner().ok().flatten())
+            .collect::<Option<_>>()?;
+        if let Ok(mut last) = self.seconds.lock() {
+            *last = done.iter().map(|(_, s)| *s).collect();
+        }
+        Some(done.into_iter().map(|(v, _)| v).collect())
+    }
+}
+
+fn lost() -> EvalError {
+    EvalError("internal error: a finite-difference evaluation was not run".into())
+}
 
 /// Forward or central differences.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
@@ -41,11 +104,9 @@ pub(crate) fn sensitivities(
 ) -> Result<Sensitivities, EvalError> {
     let n = xh.len();
     let m = base.c.len();
-    let columns: Vec<Result<(Vec<f64>, usize), EvalError>> = (0..n)
-        .into_par_iter()
-        // One task per column: their costs may differ widely (`Nlp::eval_near`).
-        .with_max_len(1)
-        .map(|j| {
+    let columns = p
+        .fd_schedule
+        .run(n, |j| -> Result<(Vec<f64>, usize), EvalError> {
             let at = |h: f64| -> Result<Eval, EvalError> {
                 let mut x = xh.to_vec();
                 x[j] += h;
@@ -74,7 +135,7 @@ pub(crate) fn sensitivities(
                 }
             }
         })
-        .collect();
+        .ok_or_else(lost)?;
     let mut grad = vec![0.0; n];
     let mut jac = vec![vec![0.0; n]; m];
     let mut evaluations = 0;
@@ -115,10 +176,10 @@ pub(crate) fn hessians(
             pairs.push((i, j));
         }
     }
-    let values: Vec<Result<Vec<f64>, EvalError>> = pairs
-        .par_iter()
-        .with_max_len(1)
-        .map(|&(i, j)| {
+    let values = p
+        .hessian_schedule
+        .run(pairs.len(), |k| -> Result<Vec<f64>, EvalError> {
+            let (i, j) = pairs[k];
             let mut x = xh.to_vec();
             x[i] += steps[i];
             if j != usize::MAX {
@@ -130,7 +191,7 @@ pub(crate) fn hessians(
             v.extend(e.c);
             Ok(v)
         })
-        .collect();
+        .ok_or_else(lost)?;
     let values: Vec<Vec<f64>> = values.into_iter().collect::<Result<_, _>>()?;
     let f0: Vec<f64> = std::iter::once(base.f)
         .chain(base.c.iter().copied())
@@ -164,4 +225,47 @@ pub(crate) fn hessians(
         hf,
         hs,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    /// Runs `n` tasks on a pool of `threads`, task `slow` sleeping 20 ms;
+    /// returns the results and the order the tasks started in.
+    fn batch(s: &Schedule, threads: usize, n: usize, slow: usize) -> (Vec<usize>, Vec<usize>) {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let started = Mutex::new(Vec::new());
+        let out = pool.install(|| {
+            s.run(n, |j| {
+                started.lock().unwrap().push(j);
+                if j == slow {
+                    std::thread::sleep(Duration::from_millis(20));
+                }
+                10 * j
+            })
+        });
+        (out.unwrap(), started.into_inner().unwrap())
+    }
+
+    #[test]
+    fn results_come_in_index_order_and_the_dearest_task_starts_first_next_time() {
+        let s = Schedule::new();
+        let (out, order) = batch(&s, 1, 5, 3);
+        assert_eq!(out, vec![0, 10, 20, 30, 40]);
+        assert_eq!(order, vec![0, 1, 2, 3, 4], "no timings yet: index order");
+        let (out, order) = batch(&s, 1, 5, 1);
+        assert_eq!(out, vec![0, 10, 20, 30, 40]);
+        assert_eq!(order[0], 3, "task 3 took longest last time: {order:?}");
+        let (out, order) = batch(&s, 2, 5, 1);
+        assert_eq!(out, vec![0, 10, 20, 30, 40]);
+        assert_eq!(order.len(), 5);
+        // A batch of another size starts over in index order.
+        let (out, order) = batch(&s, 1, 3, 0);
+        assert_eq!((out, order), (vec![0, 10, 20], vec![0, 1, 2]));
+    }
 }

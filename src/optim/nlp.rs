@@ -100,6 +100,9 @@ pub(crate) struct Scaled<'a> {
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
     pub eq: Vec<bool>,
+    /// Order of work for Jacobian columns and Hessian pairs.
+    pub fd_schedule: super::fd::Schedule,
+    pub hessian_schedule: super::fd::Schedule,
 }
 
 impl<'a> Scaled<'a> {
@@ -122,6 +125,8 @@ impl<'a> Scaled<'a> {
                 .iter()
                 .map(|c| c.kind == ConKind::Eq)
                 .collect(),
+            fd_schedule: Default::default(),
+            hessian_schedule: Default::default(),
         }
     }
 
