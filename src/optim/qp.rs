@@ -72,6 +72,10 @@ pub fn solve(qp: &Qp) -> Result<QpSolution, QpError> {
         .verbose(false)
         .max_iter(200)
         .presolve_enable(false)
+        // The subproblems are small and well scaled; refining each KKT solve
+        // cost 40% of the time without changing the step by more than 1e-6
+        // (scaled units) on the shuttle's QPs.
+        .iterative_refinement_enable(false)
         .build()
         .map_err(|e| QpError(e.to_string()))?;
     let mut solver = DefaultSolver::new(&p, &qp.q, &a, &b, &cones, settings)
