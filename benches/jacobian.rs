@@ -3,6 +3,9 @@
 //! with `Nlp::eval_near`: each flies only from the phase its pitch rate
 //! belongs to): serially, and in parallel with rayon on all cores in the
 //! solvers' order of work (`fd::Schedule`: the dearest columns first).
+//! The `full_flights` pair flies every column from lift-off (an NLP that
+//! has kept no run), the columns then all costing the same: the parallel
+//! scaling without the unequal columns' tail.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use post_opt::optim::Nlp;
@@ -35,6 +38,18 @@ fn bench(c: &mut Criterion) {
     let schedule = Schedule::new();
     group.bench_function("rayon", |b| {
         b.iter(|| schedule.run(x0.len(), |j| perturbed(&nlp, &x0, j)))
+    });
+    let cold = nlp.clone(); // a clone keeps no runs: every column flies it all
+    group.bench_function("full_flights_serial", |b| {
+        b.iter(|| {
+            (0..x0.len())
+                .map(|j| perturbed(&cold, &x0, j))
+                .collect::<Vec<_>>()
+        })
+    });
+    let schedule = Schedule::new();
+    group.bench_function("full_flights_rayon", |b| {
+        b.iter(|| schedule.run(x0.len(), |j| perturbed(&cold, &x0, j)))
     });
     group.finish();
 }
