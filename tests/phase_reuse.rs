@@ -62,7 +62,7 @@ fn a_change_outside_the_phases_flies_everything() {
     let base = Simulator::new(common::load("problems/shuttle_ascent.toml"));
     let (_, kept) = base.run_kept(None).unwrap();
     let mut p = base.problem().clone();
-    p.vehicles[0].structure_mass_kg += 1.0;
+    std::sync::Arc::make_mut(&mut p.vehicles)[0].structure_mass_kg += 1.0;
     let sim = Simulator::new(p);
     let (reused, first) = sim.run_reusing(&base, &kept).unwrap();
     assert_eq!(first, 0);

@@ -214,7 +214,7 @@ impl Builder<'_> {
             atmosphere,
             wind,
             launch,
-            vehicles,
+            vehicles: vehicles.into(),
             phases,
         })
     }

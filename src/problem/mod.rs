@@ -131,8 +131,9 @@ pub struct Problem {
     pub wind: Wind,
     /// Launch site and launch-frame orientation.
     pub launch: Launch,
-    /// Vehicles the phases switch between.
-    pub vehicles: Vec<Vehicle>,
+    /// Vehicles the phases switch between; shared by the problems patched
+    /// from one build (cheap to clone, and compared by address first).
+    pub vehicles: std::sync::Arc<[Vehicle]>,
     /// Phases in flight order.
     pub phases: Vec<Phase>,
 }

@@ -429,7 +429,7 @@ impl Simulator {
             && a.atmosphere == b.atmosphere
             && a.wind == b.wind
             && a.launch == b.launch
-            && a.vehicles == b.vehicles
+            && (std::sync::Arc::ptr_eq(&a.vehicles, &b.vehicles) || a.vehicles == b.vehicles)
         {
             a.phases
                 .iter()
