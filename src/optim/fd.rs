@@ -14,9 +14,12 @@ use super::nlp::{Eval, EvalError, Scaled};
 /// another's (`Nlp::eval_near` flies only what changed), and a batch is a
 /// handful of tasks: in index order the last dear one can leave a core
 /// idle. The schedule remembers how long each task of the last batch took
-/// and hands tasks out from one queue in that order. What it remembers
-/// decides only the order of work, never a result: results are returned in
-/// index order.
+/// and hands tasks out from one queue in that order. The calling thread
+/// takes tasks too, and helpers join from the pool as they wake: a solver's
+/// batch follows serial work during which the pool has gone to sleep, and
+/// handing the whole batch to the pool made it wait for two wake-ups
+/// (shuttle SQP solve 32 → 25 ms). What it remembers decides only the order
+/// of work, never a result: results are returned in index order.
 #[derive(Debug, Default)]
 pub struct Schedule {
     seconds: Mutex<Vec<f64>>,
@@ -28,8 +31,9 @@ impl Schedule {
         Self::default()
     }
 
-    /// `task(0..n)` on all threads of the current rayon pool; `None` only if a
-    /// task could not be run (a panic in a task propagates instead).
+    /// `task(0..n)` on the calling thread and the other threads of the
+    /// current rayon pool; `None` only if a task could not be run (a panic in
+    /// a task propagates instead).
     pub fn run<T: Send>(&self, n: usize, task: impl Fn(usize) -> T + Sync) -> Option<Vec<T>> {
         let mut order: Vec<usize> = (0..n).collect();
         if let Ok(last) = self.seconds.lock()
@@ -49,7 +53,7 @@ impl Schedule {
                 }
             }
         };
-        rayon::scope(|s| {
+        rayon::in_place_scope(|s| {
             for _ in 1..rayon::current_num_threads().min(n) {
                 s.spawn(|_| work());
             }
