@@ -100,8 +100,9 @@ pub(crate) struct Scaled<'a> {
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
     pub eq: Vec<bool>,
-    /// Order of work for Jacobian columns and Hessian pairs.
+    /// Order of work for the Jacobian's columns (timings of the last batch).
     pub fd_schedule: super::fd::Schedule,
+    /// Order of work for the finite-difference Hessian's points.
     pub hessian_schedule: super::fd::Schedule,
 }
 
