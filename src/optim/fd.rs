@@ -43,9 +43,12 @@ impl Schedule {
             order.sort_by(|&a, &b| last[b].total_cmp(&last[a]));
         }
         let next = AtomicUsize::new(0);
+        let finished = AtomicUsize::new(0);
         let slots: Vec<Mutex<Option<(T, f64)>>> = (0..n).map(|_| Mutex::new(None)).collect();
         let work = || {
             while let Some(&j) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+                // Counts the task as finished even if it unwinds.
+                let _done = Finished(&finished);
                 let start = Instant::now();
                 let v = task(j);
                 if let Ok(mut slot) = slots[j].lock() {
@@ -58,6 +61,15 @@ impl Schedule {
                 s.spawn(|_| work());
             }
             work();
+            // A caller outside the pool would otherwise sleep until a helper's
+            // last task ends and then wait to be woken: it spins instead, for
+            // at most that task (a pool thread waits the rayon way, taking
+            // other work meanwhile).
+            if rayon::current_thread_index().is_none() {
+                while finished.load(Ordering::Acquire) < next.load(Ordering::Relaxed).min(n) {
+                    std::hint::spin_loop();
+                }
+            }
         });
         let done: Vec<(T, f64)> = slots
             .into_iter()
@@ -67,6 +79,15 @@ impl Schedule {
             *last = done.iter().map(|(_, s)| *s).collect();
         }
         Some(done.into_iter().map(|(v, _)| v).collect())
+    }
+}
+
+/// Increments its counter when dropped.
+struct Finished<'a>(&'a AtomicUsize);
+
+impl Drop for Finished<'_> {
+    fn drop(&mut self) {
+        self.0.fetch_add(1, Ordering::Release);
     }
 }
 
@@ -271,5 +292,20 @@ mod tests {
         // A batch of another size starts over in index order.
         let (out, order) = batch(&s, 1, 3, 0);
         assert_eq!((out, order), (vec![0, 10, 20], vec![0, 1, 2]));
+    }
+
+    #[test]
+    fn a_panicking_task_propagates_from_outside_the_pool_without_hanging() {
+        // The test thread is not a pool thread: it takes the spinning wait.
+        let s = Schedule::new();
+        let r = std::panic::catch_unwind(|| {
+            s.run(6, |j| {
+                std::thread::sleep(Duration::from_millis(2));
+                assert_ne!(j, 4, "task 4 fails");
+                j
+            })
+        });
+        assert!(r.is_err());
+        assert_eq!(s.run(3, |j| j + 1), Some(vec![1, 2, 3]));
     }
 }
