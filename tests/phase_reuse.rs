@@ -5,7 +5,6 @@
 mod common;
 
 use post_opt::optim::Nlp;
-use post_opt::problem::build::parse_toml;
 use post_opt::problem::optimize::SimNlp;
 use post_opt::{Run, RunOptions, Simulator};
 
@@ -73,9 +72,7 @@ fn a_change_outside_the_phases_flies_everything() {
 
 /// The shuttle problem's NLP; each call a fresh one (nothing kept).
 fn shuttle_nlp() -> SimNlp {
-    let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
-    let (_, file) = parse_toml("shuttle_ascent.toml", &text).unwrap();
-    SimNlp::new("shuttle_ascent.toml", &text, &file).unwrap()
+    common::nlp_of("problems/shuttle_ascent.toml")
 }
 
 #[test]

@@ -13,9 +13,7 @@ use post_opt::problem::optimize::SimNlp;
 use post_opt::sim::vars::Var;
 
 fn shuttle() -> SimNlp {
-    let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
-    let (_, file) = parse_toml("shuttle_ascent.toml", &text).unwrap();
-    SimNlp::new("shuttle_ascent.toml", &text, &file).unwrap()
+    common::nlp_of("problems/shuttle_ascent.toml")
 }
 
 #[test]
