@@ -943,13 +943,17 @@ impl SimNlp {
         }
     }
 
+    /// The simulator of the problem at `x`.
+    fn simulator_at(&self, x: &[f64]) -> Result<Simulator, EvalError> {
+        self.problem_for_run(x)
+            .map(Simulator::new)
+            .map_err(|e| EvalError(e.to_string()))
+    }
+
     /// Flies the problem at `x`, recording the trajectory when asked or when
     /// a path constraint needs it (so reports of the run can evaluate them).
     pub fn run_at(&self, x: &[f64], record: bool) -> Result<Run, EvalError> {
-        let problem = self
-            .problem_for_run(x)
-            .map_err(|e| EvalError(e.to_string()))?;
-        let sim = Simulator::new(problem);
+        let sim = self.simulator_at(x)?;
         let fail = |e: SimError| EvalError(e.to_string());
         if record || self.record {
             return sim.run(RunOptions { record: true }).map_err(fail);
@@ -966,10 +970,7 @@ impl SimNlp {
     /// finite-difference perturbation), keeping nothing: perturbations do
     /// not push the points they are taken about out of the kept runs.
     fn run_near(&self, x: &[f64]) -> Result<Run, EvalError> {
-        let problem = self
-            .problem_for_run(x)
-            .map_err(|e| EvalError(e.to_string()))?;
-        let sim = Simulator::new(problem);
+        let sim = self.simulator_at(x)?;
         match self.reuse.best_for(&sim) {
             Some(b) if !self.record => sim.run_reusing(&b.0, &b.1).map(|(run, _)| run),
             _ => sim.run(RunOptions {
