@@ -941,7 +941,17 @@ impl Simulator {
                 }
                 continue;
             };
-            let switch = matches!(hit.kind, EvKind::Segment(_) | EvKind::Throttle);
+            // A switch located a hair after an event (the event's function
+            // already past zero there, by rounding) is that event: flown on
+            // as a switch, the crossing would be left behind and never seen.
+            let at_switch = matches!(hit.kind, EvKind::Segment(_) | EvKind::Throttle);
+            let passed = evs
+                .iter()
+                .zip(&g_cur)
+                .find(|(e, g0)| at_switch && crossed(**g0, self.g(e, &p), e.dir))
+                .map(|(e, _)| e.kind);
+            let hit_kind = passed.unwrap_or(hit.kind);
+            let switch = at_switch && passed.is_none();
             if switch && correct {
                 // Fly this piece in the grid step's starting modes too.
                 let piece_end = p.t;
@@ -990,15 +1000,17 @@ impl Simulator {
                 h_next = h_suggest;
                 continue;
             }
-            // Which events are met at the located point.
-            let tol = |e: &Ev| 1e-9 * (1.0 + e.target.abs());
+            // Which events are met at the located point: crossed, or within
+            // 1e-9 of the step's change of their function of a root (located
+            // on their own, events on one variable, as an end on propellant
+            // and the burnout, land up to the location tolerance apart).
             let met: Vec<bool> = evs
                 .iter()
                 .zip(&g_cur)
                 .map(|(e, g0)| {
-                    e.kind == hit.kind
-                        || crossed(*g0, self.g(e, &p), e.dir)
-                        || self.g(e, &p).abs() <= tol(e)
+                    let g = self.g(e, &p);
+                    let tol = 1e-9 * (1.0 + e.target.abs()).max((g - g0).abs());
+                    e.kind == hit_kind || crossed(*g0, g, e.dir) || g.abs() <= tol
                 })
                 .collect();
             let is_met = |k: EvKind| evs.iter().zip(&met).any(|(e, m)| *m && e.kind == k);
@@ -1035,12 +1047,37 @@ impl Simulator {
                     steps,
                 );
             }
-            // Burnout inside the phase: engines off, continue.
+            // Burnout inside the phase: engines off, continue (in the modes
+            // of a switch located at the same instant).
+            if at_switch {
+                self.set_modes(ph, &p);
+            }
             ph.burning = false;
             ph.limiting = false;
             p.y[6] = 0.0;
             p.f = p.ctx.eval(&self.env, ph, p.t, p.tp, &p.y);
             run.evaluations += 1;
+            // An end condition the burnout itself meets (propellant at zero, a
+            // thrust or acceleration dropping past its value) ends the phase.
+            let ended = evs.iter().zip(&g_cur).find_map(|(e, g0)| match e.kind {
+                EvKind::End(j) => {
+                    let g = self.g(e, &p);
+                    (g == 0.0 || crossed(*g0, g, e.dir)).then_some(j)
+                }
+                _ => None,
+            });
+            if let Some(j) = ended {
+                let e = &phase.ends[j];
+                return finish(
+                    EndReason::Event {
+                        index: j,
+                        var: e.var,
+                        value: e.value,
+                    },
+                    p,
+                    steps,
+                );
+            }
             evs.retain(|e| e.kind != EvKind::Depletion);
             g_cur.clear();
             g_cur.extend(evs.iter().map(|e| self.g(e, &p)));
