@@ -151,12 +151,30 @@ pub(crate) fn sensitivities(
                     Ok((col, 1))
                 }
                 FdKind::Central => {
-                    let ep = at(h)?;
-                    let em = at(-h)?;
+                    // A side beyond a bound is not flown, and a side whose
+                    // simulation fails is dropped: the other side then gives
+                    // a one-sided difference from the base point.
+                    let side = |h: f64| {
+                        let inside = xh[j] + h <= p.upper[j] && xh[j] + h >= p.lower[j];
+                        inside.then(|| at(h))
+                    };
+                    let (plus, minus) = (side(h), side(-h));
+                    let mut flown = usize::from(plus.is_some()) + usize::from(minus.is_some());
+                    let (hi, lo, dx) = match (plus, minus) {
+                        (Some(Ok(ep)), Some(Ok(em))) => (ep, em, 2.0 * h),
+                        (Some(Ok(ep)), _) => (ep, base.clone(), h),
+                        (_, Some(Ok(em))) => (base.clone(), em, h),
+                        (Some(Err(e)), _) | (_, Some(Err(e))) => return Err(e),
+                        (None, None) => {
+                            // Bounds closer than the step: both sides anyway.
+                            flown = 2;
+                            (at(h)?, at(-h)?, 2.0 * h)
+                        }
+                    };
                     let mut col = Vec::with_capacity(m + 1);
-                    col.push((ep.f - em.f) / (2.0 * h));
-                    col.extend(ep.c.iter().zip(&em.c).map(|(a, b)| (a - b) / (2.0 * h)));
-                    Ok((col, 2))
+                    col.push((hi.f - lo.f) / dx);
+                    col.extend(hi.c.iter().zip(&lo.c).map(|(a, b)| (a - b) / dx));
+                    Ok((col, flown))
                 }
             }
         })
@@ -307,5 +325,83 @@ mod tests {
         });
         assert!(r.is_err());
         assert_eq!(s.run(3, |j| j + 1), Some(vec![1, 2, 3]));
+    }
+
+    /// f = x0³, c = 2·x0 + x1²; the "simulation" fails for x0 > 1.
+    struct Cubic {
+        vars: Vec<crate::optim::VarInfo>,
+        cons: Vec<crate::optim::ConInfo>,
+        obj: crate::optim::ObjInfo,
+    }
+
+    impl crate::optim::Nlp for Cubic {
+        fn variables(&self) -> &[crate::optim::VarInfo] {
+            &self.vars
+        }
+        fn constraints(&self) -> &[crate::optim::ConInfo] {
+            &self.cons
+        }
+        fn objective(&self) -> Option<&crate::optim::ObjInfo> {
+            Some(&self.obj)
+        }
+        fn eval(&self, x: &[f64]) -> Result<Eval, EvalError> {
+            if x[0] > 1.0 {
+                return Err(EvalError("cannot fly".into()));
+            }
+            Ok(Eval {
+                f: x[0].powi(3),
+                c: vec![2.0 * x[0] + x[1] * x[1]],
+            })
+        }
+    }
+
+    fn cubic(upper0: f64) -> Cubic {
+        let var = |name: &str, upper: f64| crate::optim::VarInfo {
+            name: name.into(),
+            initial: 1.0,
+            lower: f64::NEG_INFINITY,
+            upper,
+            typical: 1.0,
+        };
+        Cubic {
+            vars: vec![var("x0", upper0), var("x1", f64::INFINITY)],
+            cons: vec![crate::optim::ConInfo {
+                name: "c".into(),
+                kind: crate::optim::ConKind::Eq,
+                scale: 1.0,
+            }],
+            obj: crate::optim::ObjInfo {
+                name: "f".into(),
+                maximize: false,
+                scale: Some(1.0),
+            },
+        }
+    }
+
+    #[test]
+    fn central_differences_go_one_sided_at_a_bound_or_a_failed_side() {
+        let h = 1e-4;
+        for (upper0, why) in [
+            (f64::INFINITY, "x0 + h cannot fly"),
+            (1.0, "x0 = its bound"),
+        ] {
+            let nlp = cubic(upper0);
+            let sc = Scaled::new(&nlp, 1.0);
+            let x = [1.0, 1.0];
+            let base = sc.eval(&x).unwrap();
+            let s = sensitivities(&sc, &x, &base, FdKind::Central, h).unwrap();
+            // x0 backward only: (1 − (1−h)³)/h = 3 − 3h + h²; x1 central: exact.
+            assert!(
+                (s.grad[0] - (3.0 - 3.0 * h + h * h)).abs() < 1e-9,
+                "{why}: {:?}",
+                s.grad
+            );
+            assert!(s.grad[1].abs() < 1e-12, "{why}");
+            assert!((s.jac[0][0] - 2.0).abs() < 1e-9, "{why}");
+            assert!((s.jac[0][1] - 2.0).abs() < 1e-9, "{why}");
+            // The failed side counts as flown; the side beyond the bound is not.
+            let flown = if upper0.is_finite() { 3 } else { 4 };
+            assert_eq!(s.evaluations, flown, "{why}");
+        }
     }
 }
