@@ -203,3 +203,36 @@ end = {{ variable = \"time_s\", value = 40.0 }}
     }
     assert!(full_above_limit > 3, "{full_above_limit}");
 }
+
+#[test]
+fn a_vehicle_too_heavy_to_lift_off_hits_the_ground_at_once() {
+    // 60 kN against 2,000 kg × 9.8 m/s² lifts off; 15 kN does not, and used
+    // to sink through the ground unnoticed (an impact needed a height to fall from).
+    for (thrust, lifts) in [("60000.0", true), ("15000.0", false), ("0.0", false)] {
+        let text = format!(
+            "{}
+[[phase]]
+name = \"vertical\"
+step_s = 0.5
+steering.pitch = {{ c0 = 0.0 }}
+end = {{ variable = \"time_s\", value = 5.0 }}
+",
+            BASE.replace(
+                "thrust_vac_n = 60000.0",
+                &format!("thrust_vac_n = {thrust}")
+            )
+        );
+        let run = common::fly(common::parse(&text).0, false);
+        let end = &run.phases[0];
+        if lifts {
+            assert_eq!(run.status, RunStatus::Completed);
+            assert!(end.end.get(Var::Altitude) > 100.0);
+        } else {
+            assert_eq!(run.status, RunStatus::GroundImpact, "thrust {thrust}");
+            assert_eq!(end.reason, EndReason::GroundImpact);
+            let t = end.end.get(Var::Time);
+            assert!(t < 1e-9, "thrust {thrust}: impact at {t} s");
+            assert!(end.end.get(Var::Altitude).abs() < 1e-3);
+        }
+    }
+}

@@ -220,6 +220,8 @@ pub struct RunOptions {
 
 /// Safety net against runaway phases.
 const MAX_STEPS_PER_PHASE: usize = 5_000_000;
+/// Altitude within which a vehicle counts as standing on the ground.
+const GROUND_TOLERANCE_M: f64 = 1e-3;
 /// Safety limit on located mode switches per phase: a located switch costs
 /// some forty derivative evaluations, so this bounds a chattering phase to
 /// about a second instead of the step limit's minutes.
@@ -838,9 +840,20 @@ impl Simulator {
                     g.max(f64::MIN_POSITIVE)
                 }
             };
+            // A vehicle standing on the ground (altitude zero to rounding, as
+            // on the pad) that sinks has hit it: an impact needs no height
+            // to fall from.
+            let on_ground = |e: &Ev, g0: f64| {
+                if e.kind == EvKind::Impact && g0.abs() <= GROUND_TOLERANCE_M {
+                    f64::MIN_POSITIVE
+                } else {
+                    g0
+                }
+            };
             let candidates = evs
                 .iter()
                 .zip(g_cur.iter().copied())
+                .map(|(e, g0)| (e, on_ground(e, g0)))
                 .chain(pending.iter().map(|e| (e, start_side(e))));
             for (e, g0) in candidates {
                 let g1 = self.g(e, &next);
