@@ -298,3 +298,44 @@ fn pgm_shortens_a_correction_that_cannot_be_flown() {
     );
     assert!(sol.x[1].abs() < 1e-2, "{:?} {}", sol.x, sol.message);
 }
+
+/// max x0 on the unit circle to a tolerance of 1e-8, from near (0, 1): a
+/// step along the curved constraint misses it by about the step squared,
+/// so at this tolerance by thousands of tolerances, and the multiplier is
+/// 1e-8 of the objective's gradient in scaled units. A merit penalty fixed
+/// at its start value of 1 weighed those misses 1e8 times too much: the
+/// trust region stayed at a few thousandths and 200 iterations reached
+/// x0 = 0.6.
+fn far_around_a_tight_circle() -> Analytic {
+    Analytic {
+        vars: vec![var("x0", 0.1), var("x1", 0.995)],
+        cons: vec![ConInfo {
+            name: "circle".into(),
+            kind: ConKind::Eq,
+            scale: 1e-8,
+        }],
+        obj: Some(ObjInfo {
+            name: "x0".into(),
+            maximize: true,
+            scale: Some(1.0),
+        }),
+        f: |x| (-x[0], vec![x[0] * x[0] + x[1] * x[1] - 1.0]),
+    }
+}
+
+#[test]
+fn sqp_follows_a_curved_constraint_with_a_tight_tolerance() {
+    let sol = optim::solve(
+        &far_around_a_tight_circle(),
+        &settings(Method::Sqp),
+        &mut |_| {},
+    );
+    assert_eq!(sol.status, Status::Converged, "{}", sol.message);
+    assert!(sol.max_violation <= 1.0);
+    assert!(
+        (sol.x[0] - 1.0).abs() < 1e-6 && sol.x[1].abs() < 1e-4,
+        "{:?}",
+        sol.x
+    );
+    assert!(sol.iterations < 100, "{} iterations", sol.iterations);
+}

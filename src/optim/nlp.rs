@@ -166,9 +166,15 @@ impl<'a> Scaled<'a> {
 
     /// ℓ1 norm of the violations.
     pub fn violation_l1(&self, c: &[f64]) -> f64 {
+        self.violation_l1_beyond(c, 0.0)
+    }
+
+    /// ℓ1 norm of the violations beyond `slack` (scaled units, so a
+    /// fraction of each constraint's tolerance).
+    pub fn violation_l1_beyond(&self, c: &[f64], slack: f64) -> f64 {
         c.iter()
             .zip(&self.eq)
-            .map(|(c, eq)| if *eq { c.abs() } else { c.max(0.0) })
+            .map(|(c, eq)| (if *eq { c.abs() } else { c.max(0.0) } - slack).max(0.0))
             .sum()
     }
 }

@@ -3,8 +3,9 @@
 //! in elastic (ℓ1-penalty) form, so inconsistent linearizations give the step
 //! that reduces the violation most instead of failing. Steps are limited by a
 //! trust radius and the bounds, and accepted by a backtracking line search on
-//! the ℓ1 merit f̂ + μ‖ĉ violation‖₁; a trial point whose simulation fails is
-//! a rejected step. Convergence is tested on the scaled KKT conditions; as in
+//! the ℓ1 merit f̂ + μ‖ĉ violation‖₁ (violations within 1 % of their
+//! tolerance free, μ following the multipliers down as well as up); a trial
+//! point whose simulation fails is a rejected step. Convergence is tested on the scaled KKT conditions; as in
 //! PGM (POST's rule), a feasible point whose optimality is within ten
 //! tolerances also counts when the objective has stopped changing (relative
 //! change below 1e-7 for three iterations) or the QP predicts no gain: the
@@ -22,6 +23,19 @@ use super::{Iteration, Nlp, Settings, Solution, Status, Tracker, dot, norm_inf};
 
 /// Elastic penalty relative to the merit penalty.
 const ELASTIC_FACTOR: f64 = 100.0;
+/// Violations below this fraction of their tolerance cost nothing in the
+/// merit function when optimizing. Each QP still aims at zero; but with
+/// tight tolerances the multipliers, and so the penalty, are large, and a
+/// step along curved constraints, whose miss grows with the step squared,
+/// failed the ratio test on misses far inside the tolerance until the
+/// trust region collapsed.
+const MERIT_SLACK: f64 = 0.01;
+/// Factor on the merit penalty at each iteration before the QP multipliers
+/// raise it again. Chosen on the shuttle (from POST's and from half its
+/// pitch rates), a payload-maximizing launcher with orbit targets and the
+/// tight-circle test: 0.7 to 0.8 serve them all; at 0.5 the shuttle took
+/// 19 iterations instead of 12, at 0.9 the launcher needed over 60.
+const PENALTY_DECAY: f64 = 0.7;
 
 /// Runs SQP.
 pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Iteration)) -> Solution {
@@ -123,9 +137,14 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         // point), then the radius shrinks.
         let mut accepted = None;
         let mut stalled = None;
+        // The penalty may fall again (by PENALTY_DECAY per iteration, never
+        // below what the QP's multipliers ask for, in the spirit of Powell's
+        // rule): one that only grows keeps weighing constraint misses by its
+        // start value or by multipliers long outgrown.
+        mu *= PENALTY_DECAY;
         let l1 = tr.sc.violation_l1(&e.c);
         for _ in 0..12 {
-            let (d, lam_qp, lin_resid) = match qp_step(
+            let (d, lam_qp) = match qp_step(
                 &tr,
                 &xh,
                 &e.c,
@@ -153,13 +172,31 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                 .filter(|l| l.abs() < 0.5 * rho)
                 .fold(0.0f64, |a, l| a.max(l.abs()));
             mu = mu.max(1.2 * lam_met + 1e-8);
-            let phi0 = e.f + mu * l1;
             let model = if targeting {
                 0.0
             } else {
                 dot(&g, &d) + 0.5 * dot(&d, &mat_vec(&b, &d))
             };
-            let pred = -model + mu * (l1 - lin_resid);
+            // The merit counts violations beyond MERIT_SLACK of their
+            // tolerance when that still predicts a gain (a step that only
+            // restores feasibility inside the slack is judged without it).
+            let lin: Vec<f64> =
+                e.c.iter()
+                    .zip(&sens.jac)
+                    .map(|(c, row)| c + dot(row, &d))
+                    .collect();
+            let slack = if targeting { 0.0 } else { MERIT_SLACK };
+            let pred_at = |s: f64| {
+                let (now, then) = (
+                    tr.sc.violation_l1_beyond(&e.c, s),
+                    tr.sc.violation_l1_beyond(&lin, s),
+                );
+                -model + mu * (now - then)
+            };
+            let tiny = 1e-10 * (e.f + mu * l1).abs().max(1.0);
+            let slack = if pred_at(slack) > tiny { slack } else { 0.0 };
+            let phi0 = e.f + mu * tr.sc.violation_l1_beyond(&e.c, slack);
+            let pred = pred_at(slack);
             if dn < 1e-12 || pred <= 1e-10 * phi0.abs().max(1.0) {
                 let (status, msg) = if viol > 1.0 {
                     (
@@ -189,7 +226,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                 tr.evaluations += 1;
                 let et = tr.sc.eval(&xt).ok()?;
                 tr.offer(&xt, &et);
-                let phi = et.f + mu * tr.sc.violation_l1(&et.c);
+                let phi = et.f + mu * tr.sc.violation_l1_beyond(&et.c, slack);
                 Some((xt, et, (phi0 - phi) / pred))
             };
             let first = try_point(&mut tr, &d);
@@ -206,7 +243,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                         .zip(&sens.jac)
                         .map(|(ct, row)| ct - dot(row, &d))
                         .collect();
-                if let Ok((d2, _, _)) = qp_step(
+                if let Ok((d2, _)) = qp_step(
                     &tr,
                     &xh,
                     &c_soc,
@@ -431,7 +468,7 @@ pub(crate) fn optimality(tr: &Tracker, xh: &[f64], g: &[f64], jac: &[Vec<f64>], 
 }
 
 /// Elastic QP: variables [d, s⁺ (eq), s⁻ (eq), t (ineq)], all slacks ≥ 0.
-/// Returns the step, the multipliers and the ℓ1 norm of the linearized residual.
+/// Returns the step and the multipliers.
 #[allow(clippy::too_many_arguments)]
 fn qp_step(
     tr: &Tracker,
@@ -442,7 +479,7 @@ fn qp_step(
     b: &[Vec<f64>],
     radius: f64,
     rho: f64,
-) -> Result<(Vec<f64>, Vec<f64>, f64), String> {
+) -> Result<(Vec<f64>, Vec<f64>), String> {
     let n = xh.len();
     // Inside the trust region a linearized constraint changes by at most
     // radius·‖J_i‖₁: clamping c_i beyond twice that leaves the step unchanged
@@ -520,10 +557,5 @@ fn qp_step(
     for (k, &i) in in_idx.iter().enumerate() {
         lam[i] = sol.w_in[k].max(0.0);
     }
-    let mut resid = 0.0;
-    for i in 0..c.len() {
-        let lin = c[i] + dot(&jac[i], &d);
-        resid += if tr.sc.eq[i] { lin.abs() } else { lin.max(0.0) };
-    }
-    Ok((d, lam, resid))
+    Ok((d, lam))
 }
