@@ -5,12 +5,13 @@
 //! trust radius and the bounds, and accepted by a backtracking line search on
 //! the ℓ1 merit f̂ + μ‖ĉ violation‖₁ (violations within 1 % of their
 //! tolerance free, μ following the multipliers down as well as up); a trial
-//! point whose simulation fails is a rejected step. Convergence is tested on the scaled KKT conditions; as in
-//! PGM (POST's rule), a feasible point whose optimality is within ten
-//! tolerances also counts when the objective has stopped changing (relative
-//! change below 1e-7 for three iterations) or the QP predicts no gain: the
-//! simulated trajectory is only C¹ where a table axis touches a breakpoint,
-//! and near such optima the gradient is too sharp for the tolerance itself.
+//! point whose simulation fails is a rejected step. Convergence is tested
+//! on the scaled KKT conditions; as in PGM (POST's rule), a feasible point
+//! whose optimality is within ten tolerances also counts when the objective
+//! has stopped changing (relative change below 1e-7 for three iterations) or
+//! the QP predicts no gain: the simulated trajectory is only C¹ where a
+//! table axis touches a breakpoint, and near such optima the gradient is too
+//! sharp for the tolerance itself.
 //! When no trial step is accepted, the derivatives at the point are taken
 //! once more with 1/16 of the finite-difference step before the solver gives
 //! up: a forward difference that straddles a small jump of the simulation

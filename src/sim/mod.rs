@@ -1013,10 +1013,11 @@ impl Simulator {
                 h_next = h_suggest;
                 continue;
             }
-            // Which events are met at the located point: crossed, or within
-            // 1e-9 of the step's change of their function of a root (located
-            // on their own, events on one variable, as an end on propellant
-            // and the burnout, land up to the location tolerance apart).
+            // Which events are met at the located point: crossed, or their
+            // function within 1e-9 of its change over the step from zero
+            // (events on one variable, as an end on propellant and the
+            // burnout, are located apart and land up to the location
+            // tolerance from each other).
             let met: Vec<bool> = evs
                 .iter()
                 .zip(&g_cur)
