@@ -732,19 +732,17 @@ impl Simulator {
                 p,
             ))
         };
+        // The reason for ending by the phase's end condition `j`.
+        let end_condition = |j: usize| EndReason::Event {
+            index: j,
+            var: phase.ends[j].var,
+            value: phase.ends[j].value,
+        };
         // An end condition already exactly met (or a time already passed) ends the phase at once.
         for (i, e) in phase.ends.iter().enumerate() {
             let g = self.g(&evs[i], &cur);
             if g == 0.0 || (e.var == Var::Time && g > 0.0) {
-                return finish(
-                    EndReason::Event {
-                        index: i,
-                        var: e.var,
-                        value: e.value,
-                    },
-                    cur,
-                    0,
-                );
+                return finish(end_condition(i), cur, 0);
             }
         }
         let mut g_cur: Vec<f64> = evs.iter().map(|e| self.g(e, &cur)).collect();
@@ -1038,16 +1036,7 @@ impl Simulator {
                 if is_met(EvKind::Depletion) {
                     p.y[6] = 0.0;
                 }
-                let e = &phase.ends[j];
-                return finish(
-                    EndReason::Event {
-                        index: j,
-                        var: e.var,
-                        value: e.value,
-                    },
-                    p,
-                    steps,
-                );
+                return finish(end_condition(j), p, steps);
             }
             if is_met(EvKind::Impact) {
                 return finish(EndReason::GroundImpact, p, steps);
@@ -1081,16 +1070,7 @@ impl Simulator {
                 _ => None,
             });
             if let Some(j) = ended {
-                let e = &phase.ends[j];
-                return finish(
-                    EndReason::Event {
-                        index: j,
-                        var: e.var,
-                        value: e.value,
-                    },
-                    p,
-                    steps,
-                );
+                return finish(end_condition(j), p, steps);
             }
             evs.retain(|e| e.kind != EvKind::Depletion);
             g_cur.clear();
