@@ -339,3 +339,168 @@ fn sqp_follows_a_curved_constraint_with_a_tight_tolerance() {
     );
     assert!(sol.iterations < 100, "{} iterations", sol.iterations);
 }
+
+fn minimize(f: &str) -> Option<ObjInfo> {
+    Some(ObjInfo {
+        name: f.into(),
+        maximize: false,
+        scale: Some(1.0),
+    })
+}
+
+fn bounded(name: &str, initial: f64, lower: f64, upper: f64) -> VarInfo {
+    VarInfo {
+        lower,
+        upper,
+        ..var(name, initial)
+    }
+}
+
+/// Hock–Schittkowski 35: min 9 − 8x0 − 6x1 − 4x2 + 2x0² + 2x1² + x2² + 2x0x1 +
+/// 2x0x2 s.t. x0 + x1 + 2x2 ≤ 3, xᵢ ≥ 0, from (½, ½, ½): the inequality is
+/// active at (4/3, 7/9, 4/9), f* = 1/9.
+fn hs035() -> Analytic {
+    Analytic {
+        vars: ["x0", "x1", "x2"]
+            .iter()
+            .map(|n| bounded(n, 0.5, 0.0, f64::INFINITY))
+            .collect(),
+        cons: vec![con("sum", ConKind::Ineq)],
+        obj: minimize("f"),
+        f: |x| {
+            (
+                9.0 - 8.0 * x[0] - 6.0 * x[1] - 4.0 * x[2]
+                    + 2.0 * x[0] * x[0]
+                    + 2.0 * x[1] * x[1]
+                    + x[2] * x[2]
+                    + 2.0 * x[0] * x[1]
+                    + 2.0 * x[0] * x[2],
+                vec![x[0] + x[1] + 2.0 * x[2] - 3.0],
+            )
+        },
+    }
+}
+
+/// Rosenbrock's banana (1 − x0)² + 100(x1 − x0²)² inside the unit disk,
+/// x0² + x1² ≤ 1, with bounds −1.5 ≤ x0 ≤ 1.5, −0.5 ≤ x1 ≤ 2.5, from the
+/// classic (−1.2, 1), which is outside the disk. The disk cuts the valley
+/// off before (1, 1): the optimum lies on the circle.
+fn rosenbrock_in_disk() -> Analytic {
+    Analytic {
+        vars: vec![
+            bounded("x0", -1.2, -1.5, 1.5),
+            bounded("x1", 1.0, -0.5, 2.5),
+        ],
+        cons: vec![con("disk", ConKind::Ineq)],
+        obj: minimize("f"),
+        f: |x| {
+            (
+                (1.0 - x[0]).powi(2) + 100.0 * (x[1] - x[0] * x[0]).powi(2),
+                vec![x[0] * x[0] + x[1] * x[1] - 1.0],
+            )
+        },
+    }
+}
+
+/// min x0² + 2·x1² s.t. x0 + x1 = 2 and x0 + x1 + (x0 − x1)² = 3, from the
+/// origin: there both constraints linearize to d0 + d1 = const with
+/// different constants (2 and 3), so the first QP is inconsistent and only
+/// its elastic form gives a step. The feasible points are (1.5, 0.5) and
+/// (0.5, 1.5); the first is the optimum, f* = 2.75.
+fn inconsistent_first_linearization() -> Analytic {
+    Analytic {
+        vars: vec![var("x0", 0.0), var("x1", 0.0)],
+        cons: vec![con("line", ConKind::Eq), con("bent", ConKind::Eq)],
+        obj: minimize("f"),
+        f: |x| {
+            let s = x[0] + x[1];
+            (
+                x[0] * x[0] + 2.0 * x[1] * x[1],
+                vec![s - 2.0, s + (x[0] - x[1]).powi(2) - 3.0],
+            )
+        },
+    }
+}
+
+fn max_error(x: &[f64], x_star: &[f64]) -> f64 {
+    x.iter()
+        .zip(x_star)
+        .fold(0.0f64, |a, (x, xs)| a.max((x - xs).abs()))
+}
+
+/// Asserts convergence within the constraint tolerances, the objective
+/// within `f_tol` of f* and every variable within `x_tol` of x*.
+fn assert_optimum(
+    name: &str,
+    sol: &optim::Solution,
+    (x_star, f_star): (&[f64], f64),
+    (x_tol, f_tol): (f64, f64),
+) {
+    assert_eq!(sol.status, Status::Converged, "{name}: {}", sol.message);
+    assert!(sol.max_violation <= 1.0, "{name}: {}", sol.max_violation);
+    let err = max_error(&sol.x, x_star);
+    assert!(err < x_tol, "{name}: x = {:?}, off by {err:e}", sol.x);
+    assert!(
+        (sol.objective - f_star).abs() < f_tol,
+        "{name}: f = {} (f* = {f_star})",
+        sol.objective
+    );
+}
+
+#[test]
+fn sqp_solves_hock_schittkowski_35() {
+    let x_star = [4.0 / 3.0, 7.0 / 9.0, 4.0 / 9.0];
+    let sol = optim::solve(&hs035(), &settings(Method::Sqp), &mut |_| {});
+    assert_optimum("HS35", &sol, (&x_star, 1.0 / 9.0), (1e-6, 1e-9));
+}
+
+#[test]
+fn pgm_solves_hock_schittkowski_35() {
+    // A first-order method: the objective to 1e-9, x to 1e-4.
+    let x_star = [4.0 / 3.0, 7.0 / 9.0, 4.0 / 9.0];
+    let sol = optim::solve(&hs035(), &settings(Method::Pgm), &mut |_| {});
+    assert_optimum("HS35 PGM", &sol, (&x_star, 1.0 / 9.0), (1e-4, 1e-9));
+}
+
+#[test]
+fn sqp_solves_rosenbrock_in_the_unit_disk() {
+    // The optimum on the circle, from the KKT conditions (2·x0·λ = −∂f/∂x0,
+    // 2·x1·λ = −∂f/∂x1, x0² + x1² = 1) solved by Newton's method.
+    let x_star = [0.786_415_154_168, 0.617_698_312_523];
+    let sol = optim::solve(&rosenbrock_in_disk(), &settings(Method::Sqp), &mut |_| {});
+    assert_optimum(
+        "Rosenbrock",
+        &sol,
+        (&x_star, 0.045_674_808_720),
+        (1e-6, 1e-6),
+    );
+}
+
+#[test]
+fn sqp_steps_out_of_an_inconsistent_linearization() {
+    let sol = optim::solve(
+        &inconsistent_first_linearization(),
+        &settings(Method::Sqp),
+        &mut |_| {},
+    );
+    assert_optimum("elastic", &sol, (&[1.5, 0.5], 2.75), (1e-6, 1e-6));
+}
+
+#[test]
+fn a_variable_on_its_bound_meets_the_kkt_conditions() {
+    // min 3·x0 + x1² s.t. x0 + x1 = 1, x0 ≥ 0: the optimum (0, 1) has x0 on
+    // its bound, whose multiplier takes ∂L/∂x0 = 1. Fitting λ to all of ∇f
+    // instead of the free x1 alone would leave 0.5 there at the exact optimum.
+    let mut nlp = Analytic {
+        vars: vec![var("x0", 0.5), var("x1", 0.5)],
+        cons: vec![con("line", ConKind::Eq)],
+        obj: minimize("f"),
+        f: |x| (3.0 * x[0] + x[1] * x[1], vec![x[0] + x[1] - 1.0]),
+    };
+    nlp.vars[0].lower = 0.0;
+    let sol = optim::solve(&nlp, &settings(Method::Sqp), &mut |_| {});
+    assert_eq!(sol.message, "KKT conditions met");
+    assert_optimum("bound", &sol, (&[0.0, 1.0], 1.0), (1e-9, 1e-9));
+    let last = sol.history.last().map_or(f64::NAN, |h| h.optimality);
+    assert!(last < 1e-6, "optimality {last:e}");
+}

@@ -79,7 +79,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             && let Ok((_, hf, hc)) = super::fd::hessians(&tr.sc, &xh, &e, 1e-3)
         {
             tr.evaluations += n + n * (n + 1) / 2;
-            let lam = super::sqp::least_squares_multipliers(&g, &sens.jac);
+            let (lam, _) = super::sqp::kkt_multipliers(&tr, &xh, &g, &sens.jac, &e.c);
             let diag: Vec<f64> = (0..n)
                 .map(|j| {
                     (hf[j][j] + lam.iter().zip(&hc).map(|(l, h)| l * h[j][j]).sum::<f64>()).abs()

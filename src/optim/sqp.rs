@@ -87,20 +87,21 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             Ok(d) => d,
             Err(msg) => return tr.finish(Status::SimulationFailed, msg, k),
         };
+        let (lam_kkt, held) = kkt_multipliers(&tr, &xh, &g, &sens.jac, &e.c);
         // Damped BFGS update of the Lagrangian Hessian (identity when targeting).
         if let (Some((_, hf, hc)), false) = (&start_batch, targeting) {
-            b = initial_hessian(&g, &sens.jac, hf, hc, settings);
+            b = initial_hessian(&g, &lam_kkt, hf, hc, settings);
         } else if k == 0 && !targeting {
             let scale = (norm_inf(&g) / settings.max_step).max(1e-8);
             b.iter_mut().enumerate().for_each(|(i, r)| r[i] = scale);
         }
         if let (Some((xp, _)), Some((gp, jp)), false) = (&prev, &prev_grad, targeting) {
             let s: Vec<f64> = xh.iter().zip(xp).map(|(a, b)| a - b).collect();
-            // Multipliers for the update: least squares at the new point (the QP's
-            // are distorted whenever the trust region binds).
-            let lam_ls = least_squares_multipliers(&g, &sens.jac);
-            let gl_new = grad_lagrangian(&g, &sens.jac, &lam_ls);
-            let gl_old = grad_lagrangian(gp, jp, &lam_ls);
+            // Multipliers for the update: least squares at the new point on
+            // the active constraints (the QP's are distorted whenever the
+            // trust region binds).
+            let gl_new = grad_lagrangian(&g, &sens.jac, &lam_kkt);
+            let gl_old = grad_lagrangian(gp, jp, &lam_kkt);
             let y: Vec<f64> = gl_new.iter().zip(&gl_old).map(|(a, b)| a - b).collect();
             if k == 1 && !fd_hessian {
                 // Shanno–Phua: rescale the initial matrix to the observed curvature.
@@ -112,7 +113,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             }
             bfgs_update(&mut b, &s, &y);
         }
-        let opt = optimality(&tr, &xh, &g, &sens.jac, &e.c);
+        let opt = stationarity(&g, &sens.jac, &lam_kkt, &held);
         let viol = tr.sc.violation(&e.c);
         tr.log(observer, k, &e, opt, last_step);
         if k > 0 && viol <= 1.0 && opt <= settings.optimality_tolerance {
@@ -178,14 +179,14 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             } else {
                 dot(&g, &d) + 0.5 * dot(&d, &mat_vec(&b, &d))
             };
-            // The merit counts violations beyond MERIT_SLACK of their
-            // tolerance when that still predicts a gain (a step that only
-            // restores feasibility inside the slack is judged without it).
             let lin: Vec<f64> =
                 e.c.iter()
                     .zip(&sens.jac)
                     .map(|(c, row)| c + dot(row, &d))
                     .collect();
+            // The merit counts violations beyond MERIT_SLACK of their
+            // tolerance when that still predicts a gain (a step that only
+            // restores feasibility inside the slack is judged without it).
             let slack = if targeting { 0.0 } else { MERIT_SLACK };
             let pred_at = |s: f64| {
                 let (now, then) = (
@@ -296,7 +297,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                 && let Ok((_, hf, hc)) = super::fd::hessians(&tr.sc, &xh, &e, 1e-3)
             {
                 tr.evaluations += n + n * (n + 1) / 2;
-                b = initial_hessian(&g, &sens.jac, &hf, &hc, settings);
+                b = initial_hessian(&g, &lam_kkt, &hf, &hc, settings);
                 radius = settings.max_step;
                 restarted = true;
                 prev = None;
@@ -322,11 +323,11 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
 
 /// Starting Hessian of the Lagrangian: by finite differences when the problem
 /// is small (one batch of n(n+1)/2 + n parallel simulations), with λ from
-/// least squares on ∇f + Jᵀλ = 0 and eigenvalues made positive (|μ_i|, floored);
+/// [`kkt_multipliers`] and eigenvalues made positive (|μ_i|, floored);
 /// otherwise a multiple of the identity for the gradient's size.
 fn initial_hessian(
     g: &[f64],
-    jac: &[Vec<f64>],
+    lam: &[f64],
     hf: &[Vec<f64>],
     hc: &[Vec<Vec<f64>>],
     settings: &Settings,
@@ -338,7 +339,6 @@ fn initial_hessian(
         b.iter_mut().enumerate().for_each(|(i, r)| r[i] = scale);
         b
     };
-    let lam = least_squares_multipliers(g, jac);
     let mut h = hf.to_vec();
     for (l, hci) in lam.iter().zip(hc) {
         for i in 0..n {
@@ -429,43 +429,91 @@ fn bfgs_update(b: &mut [Vec<f64>], s: &[f64], y: &[f64]) {
     }
 }
 
-/// Scaled first-order optimality: ‖∇f̂ + Ĵ_Aᵀλ‖∞ with least-squares multipliers
-/// of the equalities and of the inequalities within tolerance of their bound
-/// (an inequality whose multiplier comes out negative is dropped and λ
-/// recomputed), components at an active variable bound pointing outward ignored.
+/// A scaled variable this close to a bound (relative to the bound's size
+/// when that is above 1) counts as on it in the optimality test: a step
+/// the line search cut short can leave it a rounding error away, which is
+/// far below the finite-difference step.
+const AT_BOUND: f64 = 1e-8;
+
+/// Scaled first-order optimality: ‖∇f̂ + Ĵᵀλ‖∞ over the variables not held
+/// at a bound, λ from [`kkt_multipliers`].
 pub(crate) fn optimality(tr: &Tracker, xh: &[f64], g: &[f64], jac: &[Vec<f64>], c: &[f64]) -> f64 {
-    let mut active: Vec<usize> = (0..c.len())
-        .filter(|&i| tr.sc.eq[i] || c[i] >= -1.0)
-        .collect();
-    let lam = loop {
-        let rows: Vec<Vec<f64>> = active.iter().map(|&i| jac[i].clone()).collect();
-        let lam = least_squares_multipliers(g, &rows);
-        match active
-            .iter()
-            .zip(&lam)
-            .position(|(&i, l)| !tr.sc.eq[i] && *l < 0.0)
-        {
-            Some(k) => {
-                active.remove(k);
+    let (lam, held) = kkt_multipliers(tr, xh, g, jac, c);
+    stationarity(g, jac, &lam, &held)
+}
+
+/// ‖∇f̂ + Ĵᵀλ‖∞ over the variables not held at a bound.
+fn stationarity(g: &[f64], jac: &[Vec<f64>], lam: &[f64], held: &[bool]) -> f64 {
+    grad_lagrangian(g, jac, lam)
+        .iter()
+        .zip(held)
+        .filter(|(_, h)| !**h)
+        .fold(0.0f64, |w, (v, _)| w.max(v.abs()))
+}
+
+/// Least-squares multipliers of the equalities and of the inequalities
+/// within tolerance of their bound (an inequality whose multiplier comes
+/// out negative is dropped and λ recomputed; the others get 0), and which
+/// variables are held at a bound. A variable at a bound is held there while
+/// its component of ∇L points outward; the multipliers are fitted to the
+/// other components only, since the bound's own multiplier takes up the
+/// rest (fitting it as well would leave a residual on the free ones at a
+/// true optimum). Inactive inequalities must get no multiplier: their
+/// curvature would otherwise enter the Lagrangian's Hessian.
+pub(crate) fn kkt_multipliers(
+    tr: &Tracker,
+    xh: &[f64],
+    g: &[f64],
+    jac: &[Vec<f64>],
+    c: &[f64],
+) -> (Vec<f64>, Vec<bool>) {
+    let n = xh.len();
+    let at_lower = |j: usize| xh[j] <= tr.sc.lower[j] + AT_BOUND * tr.sc.lower[j].abs().max(1.0);
+    let at_upper = |j: usize| xh[j] >= tr.sc.upper[j] - AT_BOUND * tr.sc.upper[j].abs().max(1.0);
+    let mut held: Vec<bool> = (0..n).map(|j| at_lower(j) || at_upper(j)).collect();
+    loop {
+        let free = |v: &[f64]| -> Vec<f64> {
+            v.iter()
+                .zip(&held)
+                .map(|(x, &h)| if h { 0.0 } else { *x })
+                .collect()
+        };
+        let g_free = free(g);
+        let mut active: Vec<usize> = (0..c.len())
+            .filter(|&i| tr.sc.eq[i] || c[i] >= -1.0)
+            .collect();
+        let lam_active = loop {
+            let rows: Vec<Vec<f64>> = active.iter().map(|&i| free(&jac[i])).collect();
+            let lam = least_squares_multipliers(&g_free, &rows);
+            match active
+                .iter()
+                .zip(&lam)
+                .position(|(&i, l)| !tr.sc.eq[i] && *l < 0.0)
+            {
+                Some(k) => {
+                    active.remove(k);
+                }
+                None => break lam,
             }
-            None => break lam,
+        };
+        let mut lam = vec![0.0; c.len()];
+        for (&i, l) in active.iter().zip(&lam_active) {
+            lam[i] = *l;
         }
-    };
-    let mut gl = g.to_vec();
-    for (&i, l) in active.iter().zip(&lam) {
-        for (o, r) in gl.iter_mut().zip(&jac[i]) {
-            *o += l * r;
+        // A held variable whose component points inward is freed (each pass
+        // frees at least one, so this ends).
+        let gl = grad_lagrangian(g, jac, &lam);
+        let inward: Vec<usize> = (0..n)
+            .filter(|&j| held[j])
+            .filter(|&j| !((at_lower(j) && gl[j] >= 0.0) || (at_upper(j) && gl[j] <= 0.0)))
+            .collect();
+        if inward.is_empty() {
+            return (lam, held);
+        }
+        for j in inward {
+            held[j] = false;
         }
     }
-    let mut worst = 0.0f64;
-    for (j, v) in gl.iter().enumerate() {
-        let at_lower = xh[j] <= tr.sc.lower[j] + 1e-12 && *v > 0.0;
-        let at_upper = xh[j] >= tr.sc.upper[j] - 1e-12 && *v < 0.0;
-        if !(at_lower || at_upper) {
-            worst = worst.max(v.abs());
-        }
-    }
-    worst
 }
 
 /// Elastic QP: variables [d, s⁺ (eq), s⁻ (eq), t (ineq)], all slacks ≥ 0.
