@@ -356,6 +356,30 @@ fn bounded(name: &str, initial: f64, lower: f64, upper: f64) -> VarInfo {
     }
 }
 
+/// Hock–Schittkowski 71: min x0·x3·(x0 + x1 + x2) + x2 s.t. x0·x1·x2·x3 ≥ 25,
+/// Σxᵢ² = 40, 1 ≤ xᵢ ≤ 5, from (1, 5, 5, 1). At the optimum the product
+/// and the sphere are active and x0 sits on its lower bound.
+fn hs071() -> Analytic {
+    Analytic {
+        vars: ["x0", "x1", "x2", "x3"]
+            .iter()
+            .zip([1.0, 5.0, 5.0, 1.0])
+            .map(|(n, x)| bounded(n, x, 1.0, 5.0))
+            .collect(),
+        cons: vec![con("product", ConKind::Ineq), con("sphere", ConKind::Eq)],
+        obj: minimize("f"),
+        f: |x| {
+            (
+                x[0] * x[3] * (x[0] + x[1] + x[2]) + x[2],
+                vec![
+                    25.0 - x[0] * x[1] * x[2] * x[3],
+                    x.iter().map(|v| v * v).sum::<f64>() - 40.0,
+                ],
+            )
+        },
+    }
+}
+
 /// Hock–Schittkowski 35: min 9 − 8x0 − 6x1 − 4x2 + 2x0² + 2x1² + x2² + 2x0x1 +
 /// 2x0x2 s.t. x0 + x1 + 2x2 ≤ 3, xᵢ ≥ 0, from (½, ½, ½): the inequality is
 /// active at (4/3, 7/9, 4/9), f* = 1/9.
@@ -445,6 +469,30 @@ fn assert_optimum(
         "{name}: f = {} (f* = {f_star})",
         sol.objective
     );
+}
+
+/// HS71's optimum to 16 digits (KKT system solved by Newton's method, x0
+/// on its bound): f* = 17.0140172891563, as published (17.0140173).
+const HS71_X: [f64; 4] = [1.0, 4.742_999_64, 3.821_149_98, 1.379_408_29];
+const HS71_F: f64 = 17.014_017_289_156_3;
+
+#[test]
+fn sqp_solves_hock_schittkowski_71() {
+    // With central differences and a 1e-6 optimality tolerance: f to 1e-10
+    // (measured 7e-12), x to 1e-5 (measured 7e-6; x1..x3 move together along
+    // the sphere, where the objective is flat to second order).
+    let tight = Settings {
+        optimality_tolerance: 1e-6,
+        fd: optim::FdKind::Central,
+        ..settings(Method::Sqp)
+    };
+    let sol = optim::solve(&hs071(), &tight, &mut |_| {});
+    assert_optimum("HS71 central", &sol, (&HS71_X, HS71_F), (1e-5, 1e-10));
+    assert!(sol.iterations <= 15, "{} iterations", sol.iterations);
+    // Forward differences: the objective still to 1e-6.
+    let sol = optim::solve(&hs071(), &settings(Method::Sqp), &mut |_| {});
+    assert_optimum("HS71 forward", &sol, (&HS71_X, HS71_F), (1e-4, 1e-6));
+    assert!(sol.iterations <= 20, "{} iterations", sol.iterations);
 }
 
 #[test]

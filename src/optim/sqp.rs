@@ -12,10 +12,11 @@
 //! the QP predicts no gain: the simulated trajectory is only C¹ where a
 //! table axis touches a breakpoint, and near such optima the gradient is too
 //! sharp for the tolerance itself.
-//! When no trial step is accepted, the derivatives at the point are taken
-//! once more with 1/16 of the finite-difference step before the solver gives
-//! up: a forward difference that straddles a small jump of the simulation
-//! (a located switch moving onto the step grid) gives a column of nonsense.
+//! When no trial step is accepted, or the accepted steps creep far below the
+//! finite-difference step, the derivatives at the point are taken once more
+//! with 1/16 of the finite-difference step before the solver gives up: a
+//! forward difference that straddles a small jump of the simulation (a
+//! located switch moving onto the step grid) gives a column of nonsense.
 //! Without an objective (targeting) the QP minimizes ½‖d‖²: the minimum-norm
 //! change of the scaled variables that meets the linearized targets.
 
@@ -37,6 +38,11 @@ const MERIT_SLACK: f64 = 0.01;
 /// tight-circle test: 0.7 to 0.8 serve them all; at 0.5 the shuttle took
 /// 19 iterations instead of 12, at 0.9 the launcher needed over 60.
 const PENALTY_DECAY: f64 = 0.7;
+/// Accepted steps in a row below CREEPING_FRACTION of the finite-difference
+/// step after which the derivatives are taken afresh with a smaller step;
+/// twice as many, and the solve counts as stalled.
+const CREEPING_STEPS: usize = 3;
+const CREEPING_FRACTION: f64 = 1e-2;
 
 /// Runs SQP.
 pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Iteration)) -> Solution {
@@ -63,6 +69,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
     let mut fd_factor = 1.0;
     let mut f_prev = f64::NAN;
     let mut stationary = 0;
+    let mut creeping = 0;
     for k in 0..settings.max_iterations {
         // At the start of a small problem one batch gives the Hessian and the
         // derivatives together; otherwise plain finite differences.
@@ -133,6 +140,15 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                 k,
             );
         }
+        // Steps far below the finite-difference step are noise: the solve
+        // has stopped moving, even with derivatives taken afresh.
+        if creeping >= 2 * CREEPING_STEPS {
+            return tr.finish(
+                Status::LineSearchFailed,
+                "stalled: the steps stay far below the finite-difference step",
+                k,
+            );
+        }
         // Trust-region loop: QP step, accepted on the ratio of actual to
         // predicted merit reduction; a rejected step gets one second-order
         // correction (the QP again with the constraint values at the trial
@@ -145,6 +161,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         // start value or by multipliers long outgrown.
         mu *= PENALTY_DECAY;
         let l1 = tr.sc.violation_l1(&e.c);
+        let lam_ls_max = lam_kkt.iter().fold(0.0f64, |a, l| a.max(l.abs()));
         for _ in 0..12 {
             let (d, lam_qp) = match qp_step(
                 &tr,
@@ -173,17 +190,37 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                 .iter()
                 .filter(|l| l.abs() < 0.5 * rho)
                 .fold(0.0f64, |a, l| a.max(l.abs()));
-            mu = mu.max(1.2 * lam_met + 1e-8);
             let model = if targeting {
                 0.0
             } else {
                 dot(&g, &d) + 0.5 * dot(&d, &mat_vec(&b, &d))
+            };
+            // The multipliers price the constraints for the merit penalty. The
+            // QP's are used when its step lies inside the trust region; when
+            // the radius binds they price the radius too and can be far too
+            // large (HS71 from its start: 3.6e3 against 6e-7, which then
+            // weighs rounding-size misses for thirty iterations), so the
+            // least-squares multipliers on the active set are used instead.
+            // Beyond that the penalty makes the step a descent direction of
+            // the merit: the model's increase is paid by at most half the
+            // predicted decrease in violation (Nocedal & Wright, 18.36).
+            let lam_est = if dn >= 0.999 * radius {
+                lam_ls_max
+            } else {
+                lam_met
             };
             let lin: Vec<f64> =
                 e.c.iter()
                     .zip(&sens.jac)
                     .map(|(c, row)| c + dot(row, &d))
                     .collect();
+            let lin_l1 = tr.sc.violation_l1(&lin);
+            let steer = if model > 0.0 && l1 - lin_l1 > 1e-12 * l1.max(1.0) {
+                model / (0.5 * (l1 - lin_l1))
+            } else {
+                0.0
+            };
+            mu = mu.max(1.2 * lam_est + 1e-8).max(steer);
             // The merit counts violations beyond MERIT_SLACK of their
             // tolerance when that still predicts a gain (a step that only
             // restores feasibility inside the slack is judged without it).
@@ -312,10 +349,25 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         };
         fd_factor = 1.0;
         last_step = alpha * dn;
+        if last_step < CREEPING_FRACTION * settings.step() {
+            creeping += 1;
+        } else {
+            creeping = 0;
+        }
         prev = Some((xh.clone(), vec![]));
         prev_grad = Some((g, sens.jac));
         xh = xt;
         e = et;
+        if creeping == CREEPING_STEPS {
+            // Creeping, as when no step is accepted, most often means a column
+            // of nonsense (a difference straddling a jump, which also shows as
+            // an optimality spike): the next derivatives take 1/16 of the
+            // step, and the radius and the curvature pairs start over.
+            fd_factor = 1.0 / 16.0;
+            radius = settings.max_step;
+            prev = None;
+            prev_grad = None;
+        }
     }
     let k = settings.max_iterations;
     tr.finish(Status::MaxIterations, "iteration limit reached", k)
