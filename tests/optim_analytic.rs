@@ -496,6 +496,16 @@ fn sqp_solves_hock_schittkowski_71() {
 }
 
 #[test]
+fn pgm_solves_hock_schittkowski_71() {
+    // A first-order method, with x0 held on its bound: the objective to 1e-6
+    // (measured 3e-7 below f*, inside the constraint tolerances), x to 1e-4
+    // (measured 2.3e-5).
+    let sol = optim::solve(&hs071(), &settings(Method::Pgm), &mut |_| {});
+    assert_optimum("HS71 PGM", &sol, (&HS71_X, HS71_F), (1e-4, 1e-6));
+    assert!(sol.iterations <= 100, "{} iterations", sol.iterations);
+}
+
+#[test]
 fn sqp_solves_hock_schittkowski_35() {
     let x_star = [4.0 / 3.0, 7.0 / 9.0, 4.0 / 9.0];
     let sol = optim::solve(&hs035(), &settings(Method::Sqp), &mut |_| {});

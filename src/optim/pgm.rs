@@ -104,43 +104,78 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             g[j] *= w;
             sens.jac.iter_mut().for_each(|row| row[j] *= w);
         }
-        // Active set with Rosen's rule.
-        let mut active: Vec<usize> = (0..e.c.len())
-            .filter(|&i| tr.sc.eq[i] || e.c[i] >= -1.0)
+        // Variables on a bound that the descent direction pushes against are
+        // held: they join the active set as bound rows, so the projection
+        // and the correction leave them where they are and the step stays
+        // on the linearized constraints (zeroing their components after
+        // the projection instead took the step off them, and the
+        // restoration and the desired cost change then fought each other:
+        // HS71, whose x0 ends on its bound, crawled).
+        let on_bound = |j: usize| {
+            let near = |b: f64| {
+                b.is_finite() && (xh[j] - b).abs() <= super::sqp::AT_BOUND * b.abs().max(1.0)
+            };
+            (near(tr.sc.lower[j]), near(tr.sc.upper[j]))
+        };
+        let mut held: Vec<bool> = (0..n)
+            .map(|j| {
+                let (lo, up) = on_bound(j);
+                lo || up
+            })
             .collect();
-        let (mut p, mut lam) = project(&sens.jac, &active, &g);
-        loop {
-            let drop = active
-                .iter()
-                .enumerate()
-                // λ is the projection coefficient (−1 × the KKT multiplier):
-                // λ > 0 means the cost improves by moving into the feasible side.
-                .find(|(k, i)| !tr.sc.eq[**i] && e.c[**i] <= 0.0 && lam[*k] > 0.0)
-                .map(|(k, _)| k);
-            match drop {
-                Some(k) => {
-                    active.remove(k);
-                    (p, lam) = project(&sens.jac, &active, &g);
+        let (active, p, lam, gp) = loop {
+            let jac_free: Vec<Vec<f64>> = sens.jac.iter().map(|row| mask(row, &held)).collect();
+            let g_free = mask(&g, &held);
+            // Active set with Rosen's rule.
+            let mut active: Vec<usize> = (0..e.c.len())
+                .filter(|&i| tr.sc.eq[i] || e.c[i] >= -1.0)
+                .collect();
+            let (mut p, mut lam) = project(&jac_free, &active, &g_free);
+            loop {
+                let drop = active
+                    .iter()
+                    .enumerate()
+                    // λ is the projection coefficient (−1 × the KKT multiplier):
+                    // λ > 0 means the cost improves by moving into the feasible side.
+                    .find(|(k, i)| !tr.sc.eq[**i] && e.c[**i] <= 0.0 && lam[*k] > 0.0)
+                    .map(|(k, _)| k);
+                match drop {
+                    Some(k) => {
+                        active.remove(k);
+                        (p, lam) = project(&jac_free, &active, &g_free);
+                    }
+                    None => break,
                 }
-                None => break,
             }
-        }
+            // g_p = g − Pᵀλ (zero on the held variables).
+            let mut gp = g_free;
+            for (r, l) in p.iter().zip(&lam) {
+                for (x, v) in gp.iter_mut().zip(r) {
+                    *x -= l * v;
+                }
+            }
+            // A held variable whose full component points inward is let go.
+            let inward: Vec<usize> = (0..n)
+                .filter(|&j| held[j])
+                .filter(|&j| {
+                    let full = g[j]
+                        - active
+                            .iter()
+                            .zip(&lam)
+                            .map(|(&i, l)| l * sens.jac[i][j])
+                            .sum::<f64>();
+                    let (lo, up) = on_bound(j);
+                    !((lo && full >= 0.0) || (up && full <= 0.0))
+                })
+                .collect();
+            if inward.is_empty() {
+                break (active, p, lam, gp);
+            }
+            for j in inward {
+                held[j] = false;
+            }
+        };
         let c_act: Vec<f64> = active.iter().map(|&i| e.c[i]).collect();
-        // g_p = g − Pᵀλ
-        let mut gp = g.clone();
-        for (r, l) in p.iter().zip(&lam) {
-            for (x, v) in gp.iter_mut().zip(r) {
-                *x -= l * v;
-            }
-        }
-        // Variables on a bound that the descent direction pushes against are held.
-        for (j, v) in gp.iter_mut().enumerate() {
-            let at_lower = xh[j] <= tr.sc.lower[j] + 1e-12 && *v > 0.0;
-            let at_upper = xh[j] >= tr.sc.upper[j] - 1e-12 && *v < 0.0;
-            if at_lower || at_upper {
-                *v = 0.0;
-            }
-        }
         let du_c = min_norm_correction(n, &p, &c_act);
         // The cost corrected to first order for the active constraints'
         // residuals: what the point would cost once the correction step
@@ -392,6 +427,14 @@ fn project(jac: &[Vec<f64>], active: &[usize], g: &[f64]) -> (Vec<Vec<f64>>, Vec
     let pg: Vec<f64> = p.iter().map(|r| dot(r, g)).collect();
     let lam = solve_ppt(&p, &pg);
     (p, lam)
+}
+
+/// `v` with the held components zeroed.
+fn mask(v: &[f64], held: &[bool]) -> Vec<f64> {
+    v.iter()
+        .zip(held)
+        .map(|(x, &h)| if h { 0.0 } else { *x })
+        .collect()
 }
 
 /// Δu_c = −Pᵀ(PPᵀ)⁻¹c.

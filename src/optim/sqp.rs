@@ -485,7 +485,7 @@ fn bfgs_update(b: &mut [Vec<f64>], s: &[f64], y: &[f64]) {
 /// when that is above 1) counts as on it in the optimality test: a step
 /// the line search cut short can leave it a rounding error away, which is
 /// far below the finite-difference step.
-const AT_BOUND: f64 = 1e-8;
+pub(crate) const AT_BOUND: f64 = 1e-8;
 
 /// Scaled first-order optimality: ‖∇f̂ + Ĵᵀλ‖∞ over the variables not held
 /// at a bound, λ from [`kkt_multipliers`].
@@ -520,8 +520,9 @@ pub(crate) fn kkt_multipliers(
     c: &[f64],
 ) -> (Vec<f64>, Vec<bool>) {
     let n = xh.len();
-    let at_lower = |j: usize| xh[j] <= tr.sc.lower[j] + AT_BOUND * tr.sc.lower[j].abs().max(1.0);
-    let at_upper = |j: usize| xh[j] >= tr.sc.upper[j] - AT_BOUND * tr.sc.upper[j].abs().max(1.0);
+    let near = |j: usize, b: f64| b.is_finite() && (xh[j] - b).abs() <= AT_BOUND * b.abs().max(1.0);
+    let at_lower = |j: usize| xh[j] <= tr.sc.lower[j] || near(j, tr.sc.lower[j]);
+    let at_upper = |j: usize| xh[j] >= tr.sc.upper[j] || near(j, tr.sc.upper[j]);
     let mut held: Vec<bool> = (0..n).map(|j| at_lower(j) || at_upper(j)).collect();
     loop {
         let free = |v: &[f64]| -> Vec<f64> {
