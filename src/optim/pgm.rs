@@ -79,7 +79,11 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             && let Ok((_, hf, hc)) = super::fd::hessians(&tr.sc, &xh, &e, 1e-3)
         {
             tr.evaluations += n + n * (n + 1) / 2;
-            let (lam, _) = super::sqp::kkt_multipliers(&tr, &xh, &g, &sens.jac, &e.c);
+            // Every inequality is a candidate (those the weights are for may
+            // become active only later), kept when its multiplier has the
+            // sign of an active one.
+            let candidates = vec![0.0; e.c.len()];
+            let (lam, _) = super::sqp::kkt_multipliers(&tr, &xh, &g, &sens.jac, &candidates);
             let diag: Vec<f64> = (0..n)
                 .map(|j| {
                     (hf[j][j] + lam.iter().zip(&hc).map(|(l, h)| l * h[j][j]).sum::<f64>()).abs()
