@@ -3,7 +3,8 @@
 //! 1. active set P: all equalities, and inequalities violated or within
 //!    their tolerance of the bound; an inequality whose multiplier says the
 //!    cost improves by moving into the feasible side leaves it (Rosen);
-//!    variables on a bound the descent direction pushes against are held;
+//!    variables on a bound the descent direction pushes against are held
+//!    (projection and correction act on the others only);
 //! 2. correction Δu_c = −Pᵀ(PPᵀ)⁻¹ĉ (minimum-norm Newton step);
 //! 3. optimization Δu_o = −K (I − Pᵀ(PPᵀ)⁻¹P) g, K from the desired cost
 //!    change Δφ_d = K‖g_p‖² (POST's "desired change in cost");
