@@ -69,6 +69,28 @@ fn unknown_output_variable_and_bad_constraint() {
     );
     let e = error_of(|t| t.replacen("target = 0.0\ntolerance = 5e-4", "tolerance = 5e-4", 1));
     assert!(e.contains("give target, or min and/or max"), "{e}");
+    let e = error_of(|t| {
+        t.replacen(
+            "target = 0.0\ntolerance = 5e-4",
+            "min = 1.0\nmax = -1.0\ntolerance = 5e-4",
+            1,
+        )
+    });
+    assert!(
+        e.contains("optimize.constraint[1].min") && e.contains("min (1) exceeds max (-1)"),
+        "{e}"
+    );
+    let e = error_of(|t| {
+        t.replacen(
+            "target = 0.0\ntolerance = 5e-4",
+            "target = nan\ntolerance = 5e-4",
+            1,
+        )
+    });
+    assert!(
+        e.contains("optimize.constraint[1].target: must be a finite number"),
+        "{e}"
+    );
 }
 
 #[test]

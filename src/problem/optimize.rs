@@ -735,7 +735,12 @@ impl SimNlp {
             let initial = slot.get(file).unwrap_or(0.0);
             let lower = v.lower.unwrap_or(f64::NEG_INFINITY);
             let upper = v.upper.unwrap_or(f64::INFINITY);
-            if lower.is_nan() || upper.is_nan() || lower > upper {
+            for (key, b) in [("lower", lower), ("upper", upper)] {
+                if b.is_nan() {
+                    return Err(err(p.key(key), "must be a number".into()));
+                }
+            }
+            if lower > upper {
                 return Err(err(
                     p.key("lower"),
                     format!("'{}': lower ({lower}) exceeds upper ({upper})", v.path),
@@ -843,6 +848,19 @@ impl SimNlp {
                 }
                 _ => return Err(err(p.clone(), "give target, or min and/or max".into())),
             };
+            for (key, v) in [("target", c.target), ("min", c.min), ("max", c.max)] {
+                if v.is_some_and(|v| !v.is_finite()) {
+                    return Err(err(p.key(key), "must be a finite number".into()));
+                }
+            }
+            if let (Some(lo), Some(hi)) = (c.min, c.max)
+                && lo > hi
+            {
+                return Err(err(
+                    p.key("min"),
+                    format!("min ({lo}) exceeds max ({hi}): no value meets both"),
+                ));
+            }
             let where_ = match (&c.phase, &c.over) {
                 (Some(ph), None) => format!(" at {ph}"),
                 (None, Some(o)) => format!(" over {o}"),
