@@ -236,3 +236,40 @@ end = {{ variable = \"time_s\", value = 5.0 }}
         }
     }
 }
+
+#[test]
+fn a_step_too_long_for_a_dive_is_a_divergence_not_a_trajectory() {
+    // The shuttle with every pitch rate at −0.4 °/s turns its second stage
+    // down into the air at 5 km/s: hundreds of g, dynamic pressure in MPa.
+    // With the case's 20-s steps RK4 blows up (the located ground impact
+    // once reported 9e8 m/s); with 0.5-s steps it hits the ground near
+    // 2.4 km/s.
+    let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
+    let mut dive = String::new();
+    for line in text.lines() {
+        let line = match line.find("c1 = -") {
+            Some(at) if line.starts_with("steering.pitch") => {
+                format!("{}c1 = -0.4 }}", &line[..at])
+            }
+            _ => line.to_string(),
+        };
+        dive.push_str(&line);
+        dive.push('\n');
+    }
+    let sim = post_opt::Simulator::new(common::parse(&dive).0);
+    let err = sim
+        .run(post_opt::RunOptions { record: false })
+        .expect_err("diverges");
+    assert!(
+        matches!(err, post_opt::sim::SimError::Diverged { speed_mps, .. } if speed_mps > 1e5),
+        "{err}"
+    );
+    assert!(err.to_string().contains("shorten step_s"), "{err}");
+    let fine = dive.replace("step_s = 20.0", "step_s = 0.5");
+    let run = common::fly(common::parse(&fine).0, false);
+    assert_eq!(run.status, RunStatus::GroundImpact);
+    let end = run.final_state().unwrap();
+    let v = end.get(Var::VelocityInertialNorm);
+    assert!((1_000.0..5_000.0).contains(&v), "impact at {v} m/s");
+    assert!(end.get(Var::Altitude).abs() < 1e-3);
+}

@@ -23,6 +23,11 @@ use ctx::{Ctx, Env, PhaseRt, Y};
 use steering::ResolvedPoly;
 use vars::{N_VARS, Var};
 
+/// An inertial speed no flight from a planet reaches (Earth escape is 11.2
+/// km/s, a heliocentric orbit at 1 AU 30 km/s): a state beyond it is a
+/// diverged integration, not a trajectory.
+pub const DIVERGED_SPEED_MPS: f64 = 1e5;
+
 /// A simulation that could not be completed (the optimizer can step back from it).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SimError {
@@ -43,6 +48,20 @@ pub enum SimError {
         time_s: f64,
         /// The mass reached.
         mass_kg: f64,
+    },
+    /// The inertial speed passed [`DIVERGED_SPEED_MPS`]: a fixed step far too
+    /// long for the dynamics there (a dive into dense air at hundreds of g),
+    /// where RK4 blows up instead of giving a state to report.
+    #[error(
+        "the integration diverged in phase '{phase}' at t = {time_s:.3} s (inertial speed {speed_mps:.3e} m/s): the step is too long for the dynamics there; shorten step_s"
+    )]
+    Diverged {
+        /// Phase name.
+        phase: String,
+        /// Time of the failure.
+        time_s: f64,
+        /// The speed reached.
+        speed_mps: f64,
     },
     /// The adaptive step fell below its floor.
     #[error("step size collapsed to {step_s:e} s in phase '{phase}' at t = {time_s:.3} s")]
@@ -603,6 +622,14 @@ impl Simulator {
             return Err(SimError::NonFinite {
                 phase: phase.to_string(),
                 time_s: p.t,
+            });
+        }
+        let speed_mps = (p.y[3] * p.y[3] + p.y[4] * p.y[4] + p.y[5] * p.y[5]).sqrt();
+        if speed_mps > DIVERGED_SPEED_MPS {
+            return Err(SimError::Diverged {
+                phase: phase.to_string(),
+                time_s: p.t,
+                speed_mps,
             });
         }
         if p.ctx.mass_kg <= 0.0 {
