@@ -29,7 +29,8 @@ fn solve(nlp: &SimNlp, method: Method) -> optim::Solution {
 
 #[test]
 fn azimuth_steered_to_an_inclination_target() {
-    // 40° from Kennedy's 28.5°: azimuth about 55° instead of 90°.
+    // 40° from Kennedy's 28.5°: SQP and PGM both take the south-east
+    // azimuth (about 120°; the north-east one, near 61°, reaches 40° too).
     let nlp = edited(|t| {
         format!(
             "{t}\n[[optimize.variable]]\npath = \"launch.azimuth_deg\"\ntypical = 1.0\n\n\
@@ -49,6 +50,11 @@ fn azimuth_steered_to_an_inclination_target() {
         // Less of the Earth's rotation to help: tens of m/s below 7,883.3.
         let v = end.get(Var::VelocityInertialNorm);
         assert!((7_800.0..7_860.0).contains(&v), "{method:?}: {v}");
+        let azimuth = sol.x[8];
+        assert!(
+            (115.0..125.0).contains(&azimuth),
+            "{method:?}: azimuth {azimuth}"
+        );
         speeds.push(v);
         if method == Method::Sqp {
             assert!(sol.iterations <= 40, "SQP: {} iterations", sol.iterations);
