@@ -32,11 +32,15 @@ const ELASTIC_FACTOR: f64 = 100.0;
 /// failed the ratio test on misses far inside the tolerance until the
 /// trust region collapsed.
 const MERIT_SLACK: f64 = 0.01;
-/// Factor on the merit penalty at each iteration before the QP multipliers
+/// Factor on the merit penalty at each iteration before the multipliers
 /// raise it again. Chosen on the shuttle (from POST's and from half its
 /// pitch rates), a payload-maximizing launcher with orbit targets and the
-/// tight-circle test: 0.7 to 0.8 serve them all; at 0.5 the shuttle took
-/// 19 iterations instead of 12, at 0.9 the launcher needed over 60.
+/// tight-circle test: 0.7 to 0.8 served them all, and at 0.9 the launcher
+/// needed over 60 iterations, while the penalty followed the QP's
+/// multipliers even with the trust radius binding. Since they count only
+/// inside the radius the launcher takes 7 iterations at 0.5, 0.7 and 0.9
+/// alike; the shuttle takes 19 / 12 / 12 iterations (cold start 18 / 18 /
+/// 19) and two_burn_transfer 19 / 12 / 12.
 const PENALTY_DECAY: f64 = 0.7;
 /// Accepted steps in a row below CREEPING_FRACTION of the finite-difference
 /// step after which the derivatives are taken afresh with a smaller step;
