@@ -49,6 +49,7 @@
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 
+use super::sqp::{mask, on_bounds};
 use super::{Iteration, Nlp, Settings, Solution, Status, Tracker, dot, norm_inf};
 
 /// Runs the projected-gradient method.
@@ -116,12 +117,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         // the projection instead took the step off them, and the
         // restoration and the desired cost change then fought each other:
         // HS71, whose x0 ends on its bound, crawled).
-        let on_bound = |j: usize| {
-            let near = |b: f64| {
-                b.is_finite() && (xh[j] - b).abs() <= super::sqp::AT_BOUND * b.abs().max(1.0)
-            };
-            (near(tr.sc.lower[j]), near(tr.sc.upper[j]))
-        };
+        let on_bound = |j: usize| on_bounds(&tr, &xh, j);
         let mut held: Vec<bool> = (0..n)
             .map(|j| {
                 let (lo, up) = on_bound(j);
@@ -432,14 +428,6 @@ fn project(jac: &[Vec<f64>], active: &[usize], g: &[f64]) -> (Vec<Vec<f64>>, Vec
     let pg: Vec<f64> = p.iter().map(|r| dot(r, g)).collect();
     let lam = solve_ppt(&p, &pg);
     (p, lam)
-}
-
-/// `v` with the held components zeroed.
-fn mask(v: &[f64], held: &[bool]) -> Vec<f64> {
-    v.iter()
-        .zip(held)
-        .map(|(x, &h)| if h { 0.0 } else { *x })
-        .collect()
 }
 
 /// Δu_c = −Pᵀ(PPᵀ)⁻¹c.

@@ -489,7 +489,25 @@ fn bfgs_update(b: &mut [Vec<f64>], s: &[f64], y: &[f64]) {
 /// when that is above 1) counts as on it in the optimality test: a step
 /// the line search cut short can leave it a rounding error away, which is
 /// far below the finite-difference step.
-pub(crate) const AT_BOUND: f64 = 1e-8;
+const AT_BOUND: f64 = 1e-8;
+
+/// Whether scaled variable `j` is on (or beyond) its lower and its upper
+/// bound, within [`AT_BOUND`].
+pub(crate) fn on_bounds(tr: &Tracker, xh: &[f64], j: usize) -> (bool, bool) {
+    let near = |b: f64| b.is_finite() && (xh[j] - b).abs() <= AT_BOUND * b.abs().max(1.0);
+    (
+        xh[j] <= tr.sc.lower[j] || near(tr.sc.lower[j]),
+        xh[j] >= tr.sc.upper[j] || near(tr.sc.upper[j]),
+    )
+}
+
+/// `v` with the held components zeroed.
+pub(crate) fn mask(v: &[f64], held: &[bool]) -> Vec<f64> {
+    v.iter()
+        .zip(held)
+        .map(|(x, &h)| if h { 0.0 } else { *x })
+        .collect()
+}
 
 /// Scaled first-order optimality: ‖∇f̂ + Ĵᵀλ‖∞ over the variables not held
 /// at a bound, λ from [`kkt_multipliers`].
@@ -524,17 +542,11 @@ pub(crate) fn kkt_multipliers(
     c: &[f64],
 ) -> (Vec<f64>, Vec<bool>) {
     let n = xh.len();
-    let near = |j: usize, b: f64| b.is_finite() && (xh[j] - b).abs() <= AT_BOUND * b.abs().max(1.0);
-    let at_lower = |j: usize| xh[j] <= tr.sc.lower[j] || near(j, tr.sc.lower[j]);
-    let at_upper = |j: usize| xh[j] >= tr.sc.upper[j] || near(j, tr.sc.upper[j]);
+    let at_lower = |j: usize| on_bounds(tr, xh, j).0;
+    let at_upper = |j: usize| on_bounds(tr, xh, j).1;
     let mut held: Vec<bool> = (0..n).map(|j| at_lower(j) || at_upper(j)).collect();
     loop {
-        let free = |v: &[f64]| -> Vec<f64> {
-            v.iter()
-                .zip(&held)
-                .map(|(x, &h)| if h { 0.0 } else { *x })
-                .collect()
-        };
+        let free = |v: &[f64]| mask(v, &held);
         let g_free = free(g);
         let mut active: Vec<usize> = (0..c.len())
             .filter(|&i| tr.sc.eq[i] || c[i] >= -1.0)
