@@ -21,8 +21,9 @@ fn bench(c: &mut Criterion) {
     // Flown as the original POST does (steps straddle breakpoints and the
     // autothrottle onset): the earlier rewrite's JSON of the same case.
     let json = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/reference/post_shuttle_example.json");
-    if let Ok(p) = Problem::from_path(&json) {
+        .join("tests/data/post_shuttle_example.json");
+    {
+        let p = Problem::from_path(&json).expect("tests/data/post_shuttle_example.json");
         let sim = Simulator::new(p);
         c.bench_function("shuttle_ascent_as_post", |b| {
             b.iter(|| sim.run(RunOptions { record: false }).expect("run"))

@@ -1,6 +1,6 @@
 //! val: the POST sample case (space-shuttle-type ascent) against the points
-//! printed by the original Fortran POST (../shared/reference/, and the burnout
-//! point in tests/data/post_shuttle_burnout.toml), flown from both
+//! printed by the original Fortran POST (tests/data/post_shuttle_trajectory.toml,
+//! and the burnout point in tests/data/post_shuttle_burnout.toml), flown from both
 //! problems/shuttle_ascent.toml and the earlier rewrite's JSON.
 //!
 //! Tolerance budget (what each tolerance is made of):
@@ -59,8 +59,8 @@ struct Budget {
 }
 
 fn reference() -> Vec<toml::Value> {
-    let text = std::fs::read_to_string(common::shared("reference/post_shuttle_trajectory.toml"))
-        .expect("reference data beside the project (../shared/reference)");
+    let text = std::fs::read_to_string(common::data("post_shuttle_trajectory.toml"))
+        .expect("reference data in tests/data");
     let doc: toml::Table = toml::from_str(&text).unwrap();
     let mut pts = doc["point"].as_array().unwrap().clone();
     // The 15-s printout has one misprinted digit: y = -18140476.4 ft where the
@@ -375,8 +375,7 @@ fn toml_problem_flown_as_post_reproduces_post() {
 
 #[test]
 fn legacy_json_reproduces_post() {
-    let p = post_opt::Problem::from_path(&common::shared("reference/post_shuttle_example.json"))
-        .unwrap();
+    let p = post_opt::Problem::from_path(&common::data("post_shuttle_example.json")).unwrap();
     check_run(&common::fly(p, true), false);
 }
 
@@ -387,8 +386,7 @@ fn toml_and_json_fly_the_same_trajectory() {
     file.phases[0].locate_switches = Some(false);
     let a = common::fly(common::rebuild(&file), false);
     let b = common::fly(
-        post_opt::Problem::from_path(&common::shared("reference/post_shuttle_example.json"))
-            .unwrap(),
+        post_opt::Problem::from_path(&common::data("post_shuttle_example.json")).unwrap(),
         false,
     );
     assert_eq!(a.phases.len(), 11);

@@ -1,19 +1,23 @@
 #!/usr/bin/env python3
 """How the shuttle ascent's state at the end of phase 10 (t = 437.457 s)
 compares with the original POST printout, and how much single model inputs
-move it. Needs `cargo build --release` first; reads ../shared/reference.
+move it. Needs `cargo build --release` first; reads POST's printed points
+from tests/data/ (post_shuttle_trajectory.toml, post_shuttle_burnout.toml).
 
     python3 tools/shuttle_sensitivity.py
 
 Prints, per variant: altitude (|r| − R), speed and flight-path-angle
 differences from POST, the position error, and the end time; then the
 altitude, speed and time differences at burnout (end of phase 11)."""
-import json, math, pathlib, re, subprocess, tempfile
+import json, math, pathlib, re, subprocess, tempfile, tomllib
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 BIN = ROOT / "target" / "release" / "post-opt"
-REF_R = [2141588.09, -5301775.26, 3029888.71]
-REF_V = [6798.52553, 2393.87351, -679.429375]
+DATA = ROOT / "tests" / "data"
+# POST's state at the end of phase 10 (t = 437.457 s), in SI.
+_END10 = tomllib.loads((DATA / "post_shuttle_trajectory.toml").read_text())["point"][2]
+REF_R = _END10["position_inertial_m"]
+REF_V = _END10["velocity_inertial_mps"]
 R = 20925741 * 0.3048
 
 
@@ -25,10 +29,11 @@ def stats(r, v):
 
 
 REF = stats(REF_R, REF_V)
-# POST's burnout (end of phase 11): tests/data/post_shuttle_burnout.toml.
-BURNOUT_R = [x * 0.3048 for x in (7532124.52, -17210646.0, 9887079.80)]
-BURNOUT_V = [x * 0.3048 for x in (24087.0305, 8999.28739, -2684.59504)]
-BURNOUT_T = 437.456932 + 21.8072658
+# POST's burnout (end of phase 11), printed in feet.
+_BURNOUT = tomllib.loads((DATA / "post_shuttle_burnout.toml").read_text())["point"][0]
+BURNOUT_R = [x * 0.3048 for x in _BURNOUT["position_inertial_ft"]]
+BURNOUT_V = [x * 0.3048 for x in _BURNOUT["velocity_inertial_ftps"]]
+BURNOUT_T = _END10["time_s"] + _BURNOUT["time_since_event_s"]
 BURNOUT = stats(BURNOUT_R, BURNOUT_V)
 
 

@@ -1,4 +1,4 @@
-//! POST's projected-gradient method (see ../shared/PGM.md), in scaled
+//! POST's projected-gradient method (see docs/pgm.md), in scaled
 //! variables with W = I. Each iteration:
 //! 1. active set P: all equalities, and inequalities violated or within
 //!    their tolerance of the bound; an inequality whose multiplier says the

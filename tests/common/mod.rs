@@ -10,9 +10,9 @@ pub fn repo(path: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
 }
 
-/// Path of a file in ../shared (the reference data beside the project).
-pub fn shared(path: &str) -> std::path::PathBuf {
-    repo("..").join("shared").join(path)
+/// Path of a reference data file the repository carries (tests/data/).
+pub fn data(path: &str) -> std::path::PathBuf {
+    repo("tests/data").join(path)
 }
 
 /// Loads a problem file of the repository.
