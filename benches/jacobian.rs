@@ -8,10 +8,9 @@
 //! scaling without the unequal columns' tail.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use post_opt::nlp::SimNlp;
 use post_opt::optim::Nlp;
 use post_opt::optim::fd::Schedule;
-use post_opt::problem::build::parse_toml;
-use post_opt::problem::optimize::SimNlp;
 
 fn perturbed(nlp: &SimNlp, x0: &[f64], j: usize) -> Vec<f64> {
     let mut x = x0.to_vec();
@@ -22,9 +21,7 @@ fn perturbed(nlp: &SimNlp, x0: &[f64], j: usize) -> Vec<f64> {
 fn bench(c: &mut Criterion) {
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/shuttle_ascent.toml");
-    let text = std::fs::read_to_string(&path).expect("problem file");
-    let (_, file) = parse_toml("shuttle_ascent.toml", &text).expect("parse");
-    let nlp = SimNlp::new("shuttle_ascent.toml", &text, &file).expect("optimize section");
+    let nlp = SimNlp::from_path(&path).expect("problem file with [optimize]");
     let x0: Vec<f64> = nlp.variables().iter().map(|v| v.initial).collect();
     nlp.eval(&x0).expect("base point");
     let mut group = c.benchmark_group("shuttle_jacobian");

@@ -3,16 +3,13 @@
 //! POST pitch rates (the Jacobian alone: `benches/jacobian.rs`).
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use post_opt::nlp::SimNlp;
 use post_opt::optim::{self, Nlp};
-use post_opt::problem::build::parse_toml;
-use post_opt::problem::optimize::SimNlp;
 
 fn bench(c: &mut Criterion) {
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/shuttle_ascent.toml");
-    let text = std::fs::read_to_string(&path).expect("problem file");
-    let (_, file) = parse_toml("shuttle_ascent.toml", &text).expect("parse");
-    let nlp = SimNlp::new("shuttle_ascent.toml", &text, &file).expect("optimize section");
+    let nlp = SimNlp::from_path(&path).expect("problem file with [optimize]");
     let x0: Vec<f64> = nlp.variables().iter().map(|v| v.initial).collect();
     // A new point each time (the first pitch rate moves by 1e-12 of itself):
     // everything after the first phase is flown; a point run before would

@@ -13,9 +13,9 @@
 //! `solve` runs the shuttle's SQP solve from POST's pitch rates. Subtract
 //! the `setup` count (parse and build only) to get the workload alone.
 
+use post_opt::nlp::SimNlp;
 use post_opt::optim::{self, Nlp};
 use post_opt::problem::build::parse_toml;
-use post_opt::problem::optimize::SimNlp;
 use post_opt::{RunOptions, Simulator};
 
 fn main() {
@@ -23,7 +23,7 @@ fn main() {
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/shuttle_ascent.toml");
     let text = std::fs::read_to_string(&path).expect("problem file");
-    let (problem, file) = parse_toml("shuttle_ascent.toml", &text).expect("parse");
+    let (problem, _) = parse_toml("shuttle_ascent.toml", &text).expect("parse");
     match what.as_str() {
         "setup" => {}
         "simulate" => {
@@ -32,7 +32,7 @@ fn main() {
             println!("evaluations: {}", run.evaluations);
         }
         "solve" => {
-            let nlp = SimNlp::new("shuttle_ascent.toml", &text, &file).expect("optimize");
+            let nlp = SimNlp::from_path(&path).expect("optimize");
             let sol = optim::solve(&nlp, &nlp.settings, &mut |_| {});
             println!(
                 "{} {:.6} {} {} ({} variables)",

@@ -7,11 +7,13 @@
 
 pub mod batch;
 pub mod models;
+pub mod nlp;
 pub mod optim;
 pub mod plot;
 pub mod problem;
 pub mod report;
 pub mod sim;
+pub mod state;
 
 pub use problem::{InputError, Problem};
 pub use sim::{Run, RunOptions, RunStatus, SimError, Simulator};

@@ -9,12 +9,12 @@ use std::time::Instant;
 
 use clap::{Parser, Subcommand};
 use post_opt::batch::{self, Batch, BatchOptions, Cases, Shard};
+use post_opt::nlp::SimNlp;
 use post_opt::optim::{self, Method, Nlp, Settings};
 use post_opt::plot::{self, Format};
 use post_opt::problem::build::parse_toml;
 use post_opt::problem::file::ProblemFile;
-use post_opt::problem::optimize::SimNlp;
-use post_opt::sim::vars::{Level, Var};
+use post_opt::state::{Level, Var};
 use post_opt::{InputError, Problem, RunOptions, RunStatus, Simulator, report};
 use serde_json::{Value, json};
 

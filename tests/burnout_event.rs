@@ -8,7 +8,7 @@ mod common;
 
 use post_opt::RunStatus;
 use post_opt::sim::EndReason;
-use post_opt::sim::vars::Var;
+use post_opt::state::Var;
 
 /// A single-engine rocket whose drag table has a breakpoint at zero
 /// propellant: that segment switch and the burnout are the same root.

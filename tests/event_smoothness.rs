@@ -5,7 +5,7 @@
 mod common;
 
 use post_opt::problem::file::ProblemFile;
-use post_opt::sim::vars::Var;
+use post_opt::state::Var;
 
 fn burnout_altitude(file: &ProblemFile, phase: usize, c1: f64) -> f64 {
     let mut f = file.clone();

@@ -2,8 +2,8 @@
 
 mod common;
 
+use post_opt::nlp::SimNlp;
 use post_opt::problem::build::parse_toml;
-use post_opt::problem::optimize::SimNlp;
 
 fn error_of(edit: impl Fn(&str) -> String) -> String {
     let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();

@@ -4,16 +4,16 @@
 
 mod common;
 
+use post_opt::nlp::SimNlp;
 use post_opt::optim::{self, Method, Nlp, Status};
 use post_opt::problem::build::parse_toml;
-use post_opt::problem::optimize::SimNlp;
-use post_opt::sim::vars::Var;
+use post_opt::state::Var;
 
 fn example(max_q_pa: f64) -> SimNlp {
     let text = std::fs::read_to_string(common::repo("docs/example.toml")).unwrap();
     let (_, mut file) = parse_toml("example.toml", &text).unwrap();
     let path = "optimize.constraint[2].max";
-    post_opt::problem::optimize::set_path(&mut file, path, max_q_pa).unwrap();
+    post_opt::nlp::set_path(&mut file, path, max_q_pa).unwrap();
     SimNlp::new("example.toml", "", &file).unwrap()
 }
 

@@ -4,8 +4,8 @@
 
 mod common;
 
+use post_opt::nlp::SimNlp;
 use post_opt::optim::Nlp;
-use post_opt::problem::optimize::SimNlp;
 use post_opt::{Run, RunOptions, Simulator};
 
 fn same_bits(a: &Run, b: &Run) -> bool {

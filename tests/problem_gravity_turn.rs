@@ -14,9 +14,9 @@ mod common;
 
 use nalgebra::Vector3;
 use post_opt::models::planet::Planet;
+use post_opt::nlp::SimNlp;
 use post_opt::optim::{Method, Nlp};
-use post_opt::problem::optimize::SimNlp;
-use post_opt::sim::vars::Var;
+use post_opt::state::Var;
 use post_opt::{RunOptions, RunStatus, Simulator};
 
 fn nlp() -> SimNlp {

@@ -14,7 +14,7 @@ mod common;
 
 use post_opt::models::planet::Planet;
 use post_opt::optim::Method;
-use post_opt::sim::vars::Var;
+use post_opt::state::Var;
 
 const G0: f64 = 9.80665;
 

@@ -21,8 +21,8 @@
 mod common;
 
 use post_opt::optim::{self, Method};
-use post_opt::sim::vars::Var;
 use post_opt::sim::{Run, TrajectoryPoint};
+use post_opt::state::Var;
 
 const G0: f64 = 9.80665;
 

@@ -5,7 +5,7 @@ mod common;
 
 use post_opt::RunStatus;
 use post_opt::sim::EndReason;
-use post_opt::sim::vars::Var;
+use post_opt::state::Var;
 
 const BASE: &str = r#"
 [planet]

@@ -7,10 +7,10 @@
 
 mod common;
 
+use post_opt::nlp::SimNlp;
 use post_opt::optim::{self, Method, Nlp, Status};
 use post_opt::problem::build::parse_toml;
-use post_opt::problem::optimize::SimNlp;
-use post_opt::sim::vars::Var;
+use post_opt::state::Var;
 
 fn shuttle() -> SimNlp {
     common::nlp_of("problems/shuttle_ascent.toml")

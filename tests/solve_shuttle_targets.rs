@@ -6,10 +6,10 @@
 
 mod common;
 
+use post_opt::nlp::SimNlp;
 use post_opt::optim::{self, Method, Settings, Status};
 use post_opt::problem::build::parse_toml;
-use post_opt::problem::optimize::SimNlp;
-use post_opt::sim::vars::Var;
+use post_opt::state::Var;
 
 /// The shuttle problem file with `edit` applied to its text.
 fn edited(edit: impl Fn(&str) -> String) -> SimNlp {

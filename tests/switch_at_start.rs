@@ -4,7 +4,7 @@
 
 mod common;
 
-use post_opt::sim::vars::Var;
+use post_opt::state::Var;
 
 #[test]
 fn an_axis_on_a_breakpoint_at_lift_off_switches_without_a_search() {

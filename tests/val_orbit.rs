@@ -9,7 +9,7 @@
 
 mod common;
 
-use post_opt::sim::vars::Var;
+use post_opt::state::Var;
 
 const MU: f64 = 3.986_004_418e14;
 const RE: f64 = 6_378_137.0;

@@ -40,7 +40,7 @@ mod common;
 
 use post_opt::Run;
 use post_opt::sim::Snapshot;
-use post_opt::sim::vars::Var;
+use post_opt::state::Var;
 
 struct Budget {
     time_s: f64,

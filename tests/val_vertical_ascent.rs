@@ -6,7 +6,7 @@
 
 mod common;
 
-use post_opt::sim::vars::Var;
+use post_opt::state::Var;
 
 fn analytic(t: f64) -> (f64, f64) {
     let c = 300.0 * 9.806_65;

@@ -14,11 +14,11 @@ use serde_json::{Map, Value, json};
 
 use super::cases::{Cases, Shard};
 use super::lines::{CaseLine, read_lines, write_csv_table, write_sorted};
+use crate::nlp::{SimNlp, set_path};
 use crate::optim::{self, Method, Nlp};
 use crate::problem::error::{InputError, Location};
 use crate::problem::file::ProblemFile;
-use crate::problem::optimize::{SimNlp, set_path};
-use crate::sim::vars::Var;
+use crate::state::Var;
 
 /// Final-state values every result line carries (besides the objective and
 /// constrained variables).

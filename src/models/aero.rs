@@ -1,7 +1,7 @@
 //! Aerodynamic coefficient tables (0 to 3 dimensions in any state variable,
 //! linear interpolation, clamped at the edges) and the vehicle's coefficient set.
 
-use crate::sim::vars::Var;
+use crate::state::Var;
 
 /// Index `i` and weight `w` so that x ≈ `xs[i] + w (xs[i+1] − xs[i])`, clamped to
 /// the table (w ∈ [0, 1]). `xs` is strictly increasing; a single point gives (0, 0).

@@ -12,7 +12,7 @@ use serde_json::Value;
 use crate::batch::CaseLine;
 use crate::optim::Iteration;
 use crate::sim::Run;
-use crate::sim::vars::Var;
+use crate::state::Var;
 pub use figure::{Figure, Format, Mark, Panel, Series, Style};
 
 /// Why a figure could not be made.

@@ -2,15 +2,15 @@
 //! in, phases inheriting from their predecessors, names resolved, units
 //! converted to SI and radians, and every error located in the file.
 
-use super::error::{InputError, KeyPath, Location, locate_toml, suggest};
+use super::error::{InputError, KeyPath, Location, Locator, did_you_mean, unknown_state_variable};
 use super::file::*;
 use super::{Direction, EndCondition, Integrator, Launch, Phase, Problem, Wind};
 use crate::models::aero::{Axis, Coefficients, Table};
 use crate::models::atmosphere::{AtmTable, Atmosphere, Us1962};
 use crate::models::planet::{Gravity, Planet};
 use crate::models::propulsion::{Engine, Vehicle};
-use crate::sim::steering::{AnglePoly, Steering, SteeringMode};
-use crate::sim::vars::{Level, Var};
+use crate::state::steering::{AnglePoly, Steering, SteeringMode};
+use crate::state::{Level, Var};
 
 /// Default maximum phase duration, s.
 pub const DEFAULT_MAX_DURATION_S: f64 = 86_400.0;
@@ -47,16 +47,11 @@ fn root() -> KeyPath {
 
 impl Builder<'_> {
     fn err(&self, path: &KeyPath, message: impl Into<String>) -> InputError {
-        InputError::Invalid {
-            path: self.name.to_string(),
-            at: if self.text.is_empty() {
-                Location::default()
-            } else {
-                locate_toml(self.text, path)
-            },
-            key: path.to_string(),
-            message: message.into(),
+        Locator {
+            name: self.name,
+            text: self.text,
         }
+        .invalid(path, message)
     }
 
     fn check(&self, ok: bool, path: &KeyPath, message: &str) -> Result<(), InputError> {
@@ -98,10 +93,7 @@ impl Builder<'_> {
         why: &str,
     ) -> Result<Var, InputError> {
         let Some(v) = Var::from_key(key) else {
-            let hint = suggest(key, Var::ALL.iter().map(|v| v.key()))
-                .map(|s| format!(" (did you mean '{s}'?)"))
-                .unwrap_or_default();
-            return Err(self.err(path, format!("unknown state variable '{key}'{hint}")));
+            return Err(self.err(path, unknown_state_variable(key)));
         };
         if v.level() > max_level {
             return Err(self.err(path, format!("'{key}' cannot be used {why}")));
@@ -535,18 +527,13 @@ impl Builder<'_> {
         for (i, pf) in f.phases.iter().enumerate() {
             let p = root().key("phase").index(i);
             let prev = out.last();
-            let name = pf
-                .name
-                .clone()
-                .unwrap_or_else(|| format!("phase_{}", i + 1));
+            let name = f.phase_name(i);
             if out.iter().any(|o| o.name == name) {
                 return Err(self.err(&p.key("name"), format!("phase name '{name}' is used twice")));
             }
             let vehicle = match (&pf.vehicle, prev) {
                 (Some(vn), _) => vehicles.iter().position(|v| &v.name == vn).ok_or_else(|| {
-                    let hint = suggest(vn, vehicles.iter().map(|v| v.name.as_str()))
-                        .map(|s| format!(" (did you mean '{s}'?)"))
-                        .unwrap_or_default();
+                    let hint = did_you_mean(vn, vehicles.iter().map(|v| v.name.as_str()));
                     self.err(
                         &p.key("vehicle"),
                         format!("no [[vehicle]] is named '{vn}'{hint}"),

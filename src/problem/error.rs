@@ -117,6 +117,32 @@ impl fmt::Display for KeyPath {
     }
 }
 
+/// Makes the errors of one input text: each names the text's file, the
+/// place of the key in it (when the text is at hand) and the key.
+#[derive(Clone, Copy, Debug)]
+pub struct Locator<'a> {
+    /// The file name, for messages.
+    pub name: &'a str,
+    /// The TOML text (empty: a file struct with no text, no line known).
+    pub text: &'a str,
+}
+
+impl Locator<'_> {
+    /// An [`InputError::Invalid`] at `path`.
+    pub fn invalid(&self, path: &KeyPath, message: impl Into<String>) -> InputError {
+        InputError::Invalid {
+            path: self.name.to_string(),
+            at: if self.text.is_empty() {
+                Location::default()
+            } else {
+                locate_toml(self.text, path)
+            },
+            key: path.to_string(),
+            message: message.into(),
+        }
+    }
+}
+
 /// Finds where a key path's value starts in a TOML document.
 pub fn locate_toml(text: &str, path: &KeyPath) -> Location {
     let Ok(root) = toml::de::DeTable::parse(text) else {
@@ -158,12 +184,36 @@ pub fn suggest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) ->
         }
         row[b.len()]
     }
+    // A key given without its unit suffix (`azimuth` for `azimuth_deg`)
+    // is as near as a one-letter slip.
+    let distance = |c: &str| {
+        if c.strip_prefix(word)
+            .is_some_and(|rest| rest.starts_with('_'))
+        {
+            1
+        } else {
+            dist(word, c)
+        }
+    };
     candidates
         .into_iter()
-        .map(|c| (dist(word, c), c))
+        .map(|c| (distance(c), c))
         .filter(|(d, _)| *d <= 3)
         .min_by_key(|(d, _)| *d)
         .map(|(_, c)| c)
+}
+
+/// " (did you mean 'x'?)" for the closest candidate, or nothing.
+pub fn did_you_mean<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    suggest(word, candidates)
+        .map(|s| format!(" (did you mean '{s}'?)"))
+        .unwrap_or_default()
+}
+
+/// The message for a key that names no catalogue variable.
+pub fn unknown_state_variable(key: &str) -> String {
+    let hint = did_you_mean(key, crate::state::Var::ALL.iter().map(|v| v.key()));
+    format!("unknown state variable '{key}'{hint}")
 }
 
 #[cfg(test)]
@@ -191,5 +241,9 @@ mod tests {
             Some("altitude_m")
         );
         assert_eq!(suggest("zzzzzzzz", ["altitude_m"]), None);
+        assert_eq!(
+            suggest("dynamic_pressure", ["dynamic_pressure_pa", "density_kgpm3"]),
+            Some("dynamic_pressure_pa")
+        );
     }
 }

@@ -28,6 +28,26 @@ pub struct ProblemFile {
     pub optimize: Option<toml::Value>,
 }
 
+impl ProblemFile {
+    /// The name of phase `i` (0-based): its `name`, or `phase_N` with N = i + 1.
+    pub fn phase_name(&self, i: usize) -> String {
+        self.phases
+            .get(i)
+            .and_then(|p| p.name.clone())
+            .unwrap_or_else(|| default_phase_name(i))
+    }
+
+    /// The index of the phase called `name` (by [`ProblemFile::phase_name`]).
+    pub fn phase_index(&self, name: &str) -> Option<usize> {
+        (0..self.phases.len()).find(|&i| self.phase_name(i) == name)
+    }
+}
+
+/// The name a phase without one gets: `phase_N` for index `i` = N − 1.
+pub fn default_phase_name(i: usize) -> String {
+    format!("phase_{}", i + 1)
+}
+
 /// Planet presets.
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 pub enum PlanetModel {

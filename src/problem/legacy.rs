@@ -10,7 +10,7 @@ use serde_json::{Map, Value};
 use super::error::{InputError, Location};
 use super::file::*;
 use super::{Problem, build};
-use crate::sim::vars::Var;
+use crate::state::Var;
 
 /// Keys whose values are replaced whole, never merged.
 const ATOMIC: [&str; 5] = [
@@ -149,7 +149,7 @@ pub fn to_problem_file(name: &str, value: &Value) -> Result<ProblemFile, InputEr
         // The earlier rewrite, like POST, lets RK4 steps straddle table
         // breakpoints and autothrottle switches.
         let mut pf = PhaseFile {
-            name: Some(format!("phase_{}", i + 1)),
+            name: Some(default_phase_name(i)),
             locate_switches: Some(false),
             ..Default::default()
         };

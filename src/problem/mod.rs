@@ -6,13 +6,12 @@ pub mod build;
 pub mod error;
 pub mod file;
 pub mod legacy;
-pub mod optimize;
 
 use crate::models::atmosphere::Atmosphere;
 use crate::models::planet::Planet;
 use crate::models::propulsion::Vehicle;
-use crate::sim::steering::Steering;
-use crate::sim::vars::Var;
+use crate::state::Var;
+use crate::state::steering::Steering;
 
 pub use error::InputError;
 

@@ -6,8 +6,8 @@ use std::io::Write;
 
 use serde_json::{Map, Value, json};
 
-use crate::sim::vars::Var;
 use crate::sim::{Run, Snapshot};
+use crate::state::Var;
 
 fn num(x: f64) -> Value {
     serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number)

@@ -3,8 +3,8 @@
 use serde_json::{Value, json};
 
 use super::state_json;
+use crate::nlp::SimNlp;
 use crate::optim::{Iteration, Nlp, Solution};
-use crate::problem::optimize::SimNlp;
 use crate::sim::Run;
 
 /// Header of the iteration log.

@@ -5,13 +5,14 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::orbit;
-use super::steering::{self, ResolvedPoly, SteeringMode};
-use super::vars::{Level, N_VARS, Var};
+use super::steering::{self, ResolvedPoly};
 use crate::models::aero::bracket;
 use crate::models::atmosphere::{AtmState, Atmosphere};
 use crate::models::planet::Planet;
 use crate::models::propulsion::{PropulsionSet, Vehicle};
 use crate::problem::{Integrator, Wind};
+use crate::state::SteeringMode;
+use crate::state::{Level, N_VARS, Var};
 
 /// Per-simulation constants shared by all evaluations.
 #[derive(Clone, Debug)]

@@ -13,15 +13,14 @@
 pub mod ctx;
 pub mod orbit;
 pub mod steering;
-pub mod vars;
 
 use nalgebra::{Matrix3, Vector3};
 
 use crate::models::propulsion::PropulsionSet;
 use crate::problem::{Direction, Integrator, Problem};
+use crate::state::{N_VARS, Var};
 use ctx::{Ctx, Env, PhaseRt, Y};
 use steering::ResolvedPoly;
-use vars::{N_VARS, Var};
 
 /// An inertial speed no flight from a planet reaches (Earth escape is 11.2
 /// km/s, a heliocentric orbit at 1 AU 30 km/s): a state beyond it is a
@@ -503,8 +502,8 @@ impl Simulator {
             k.kinematics(&self.env, vehicle.structure_mass_kg, t, 0.0, &y);
             let prev_angles = match (&prev, phase.steering.mode) {
                 (None, _) => [0.0; 3],
-                (Some(p), steering::SteeringMode::Euler) => p.euler,
-                (Some(p), steering::SteeringMode::Aerodynamic) => {
+                (Some(p), crate::state::SteeringMode::Euler) => p.euler,
+                (Some(p), crate::state::SteeringMode::Aerodynamic) => {
                     let (sideslip, bank) = p.sideslip_bank();
                     [p.alpha, sideslip, bank]
                 }

@@ -1,75 +1,12 @@
-//! Steering: attitude commanded as cubic polynomials, either inertial Euler
-//! angles relative to the launch frame (roll–yaw–pitch) or aerodynamic angles
-//! (angle of attack, sideslip, bank about the air-relative velocity).
+//! Steering geometry: the polynomials of a phase resolved for the loop, and
+//! the body axes they command, either from inertial Euler angles relative to
+//! the launch frame (roll–yaw–pitch) or from aerodynamic angles (angle of
+//! attack, sideslip, bank about the air-relative velocity). The laws
+//! themselves are data in [`crate::state::steering`].
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::vars::Var;
-
-/// angle = c0 + c1·y + c2·y² + c3·y³ in degrees, y the variable in its key's unit.
-/// `c0 = None` continues the angle from the end of the previous phase.
-#[derive(Clone, Debug, PartialEq)]
-pub struct AnglePoly {
-    /// Independent variable of the polynomial.
-    pub var: Var,
-    /// Constant term; `None`: continue from the previous phase's angle.
-    pub c0: Option<f64>,
-    /// c1, c2, c3, in degrees per power of the variable in its key's unit.
-    pub c: [f64; 3],
-}
-
-impl AnglePoly {
-    /// Constant angle continued from the previous phase.
-    pub fn hold() -> Self {
-        AnglePoly {
-            var: Var::TimeSincePhase,
-            c0: None,
-            c: [0.0; 3],
-        }
-    }
-
-    /// The non-constant part c1·y + c2·y² + c3·y³ (degrees) at display value `y`.
-    pub fn varying_deg(&self, y: f64) -> f64 {
-        y * (self.c[0] + y * (self.c[1] + y * self.c[2]))
-    }
-}
-
-/// What the three polynomials command.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SteeringMode {
-    /// [roll, yaw, pitch], inertial Euler angles relative to the launch frame.
-    Euler,
-    /// [alpha, sideslip, bank] relative to the air-relative velocity.
-    Aerodynamic,
-}
-
-impl SteeringMode {
-    /// The catalogue variables of the three angles, in polynomial order.
-    pub fn angle_vars(self) -> [Var; 3] {
-        match self {
-            SteeringMode::Euler => [Var::Roll, Var::Yaw, Var::Pitch],
-            SteeringMode::Aerodynamic => [Var::AlphaDeg, Var::Sideslip, Var::Bank],
-        }
-    }
-}
-
-/// A phase's steering law.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Steering {
-    /// Euler or aerodynamic angles.
-    pub mode: SteeringMode,
-    /// The three angles: roll, yaw, pitch (Euler) or alpha, sideslip, bank (aerodynamic).
-    pub angles: [AnglePoly; 3],
-}
-
-impl Default for Steering {
-    fn default() -> Self {
-        Steering {
-            mode: SteeringMode::Euler,
-            angles: [AnglePoly::hold(), AnglePoly::hold(), AnglePoly::hold()],
-        }
-    }
-}
+use crate::state::Var;
 
 /// A polynomial ready for the integration loop: all four coefficients, degrees.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -38,16 +38,14 @@ pub fn fly(p: Problem, record: bool) -> Run {
 }
 
 /// The optimization problem of a repository problem file.
-pub fn nlp_of(path: &str) -> post_opt::problem::optimize::SimNlp {
-    let text = std::fs::read_to_string(repo(path)).unwrap_or_else(|e| panic!("{path}: {e}"));
-    let (_, file) = build::parse_toml(path, &text).unwrap_or_else(|e| panic!("{e}"));
-    post_opt::problem::optimize::SimNlp::new(path, &text, &file).unwrap_or_else(|e| panic!("{e}"))
+pub fn nlp_of(path: &str) -> post_opt::nlp::SimNlp {
+    post_opt::nlp::SimNlp::from_path(&repo(path)).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 
 /// Solves `nlp` with `method` (its other settings from the file) and
 /// requires convergence.
 pub fn solve_converged(
-    nlp: &post_opt::problem::optimize::SimNlp,
+    nlp: &post_opt::nlp::SimNlp,
     method: post_opt::optim::Method,
 ) -> post_opt::optim::Solution {
     let mut settings = nlp.settings.clone();

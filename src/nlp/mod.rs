@@ -1,0 +1,231 @@
+//! The simulator as a nonlinear program ([`SimNlp`], an [`Nlp`]): the
+//! independent variables are numeric fields of the problem file addressed
+//! by problem paths ([`paths`]); the objective and the constraints are
+//! state variables at phase ends, or their extremes over a phase or the
+//! flight ([`outputs`]). Each evaluation puts x into the file (or patches a
+//! problem built once), builds the problem and flies it, reusing the phases
+//! it shares with a run kept from before ([`cache`]).
+//!
+//! Uses the problem schema and builder, the simulator, and from [`crate::optim`]
+//! only what an NLP is (the [`Nlp`] trait, its descriptions, the settings).
+
+mod cache;
+mod compile;
+mod outputs;
+pub mod paths;
+pub mod spec;
+
+use std::path::Path;
+use std::sync::Arc;
+
+use crate::optim::{ConInfo, Eval, EvalError, Nlp, ObjInfo, Settings, VarInfo};
+use crate::problem::file::ProblemFile;
+use crate::problem::{InputError, Problem, build};
+use crate::sim::{Run, RunOptions, SimError, Simulator};
+use cache::{Prebuilt, ReuseCache};
+use outputs::{ConForm, Output};
+use paths::Slot;
+
+pub use paths::set_path;
+
+/// A TOML problem file as read: its name (for messages), its text (to
+/// locate errors) and the parsed struct.
+#[derive(Clone, Debug)]
+pub struct Source {
+    /// The file name, as given.
+    pub name: String,
+    /// The file's text.
+    pub text: String,
+    /// The parsed file.
+    pub file: ProblemFile,
+}
+
+impl Source {
+    /// Reads and parses a TOML problem file (the JSON format has no
+    /// `[optimize]` section, so it is refused with a message saying so).
+    pub fn read(path: &Path) -> Result<Source, InputError> {
+        let name = path.display().to_string();
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+        {
+            return Err(InputError::Missing {
+                path: name,
+                message: "optimization needs a TOML problem file with an [optimize] section (the JSON format has none)".into(),
+            });
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| InputError::Io {
+            path: name.clone(),
+            message: e.to_string(),
+        })?;
+        let (_, file) = build::parse_toml(&name, &text)?;
+        Ok(Source { name, text, file })
+    }
+}
+
+/// The simulator as a nonlinear program.
+#[derive(Clone, Debug)]
+pub struct SimNlp {
+    name: String,
+    base: ProblemFile,
+    slots: Vec<Slot>,
+    vars: Vec<VarInfo>,
+    objective: Option<(Output, ObjInfo)>,
+    cons: Vec<(Output, ConForm)>,
+    con_info: Vec<ConInfo>,
+    /// A path constraint reads the recorded trajectory.
+    record: bool,
+    /// The built problem and where each variable lands in it, when every
+    /// variable can be put there directly (see [`Prebuilt`]).
+    prebuilt: Option<Prebuilt>,
+    /// Solver settings from the file.
+    pub settings: Settings,
+    /// The runs last flown, to fly nearby points from.
+    reuse: ReuseCache,
+}
+
+impl SimNlp {
+    /// Reads a TOML problem file with an `[optimize]` section.
+    pub fn from_path(path: &Path) -> Result<SimNlp, InputError> {
+        SimNlp::from_source(&Source::read(path)?)
+    }
+
+    /// The NLP of a problem file read before.
+    pub fn from_source(src: &Source) -> Result<SimNlp, InputError> {
+        SimNlp::new(&src.name, &src.text, &src.file)
+    }
+
+    /// Starts the optimization from `x` (clamped to the bounds) instead of the
+    /// file's values; scaling (typical sizes) stays as the file gives it.
+    pub fn start_from(&mut self, x: &[f64]) {
+        for (v, x) in self.vars.iter_mut().zip(x) {
+            v.initial = x.clamp(v.lower, v.upper);
+        }
+    }
+
+    /// The problem file with `x` put in.
+    pub fn file_at(&self, x: &[f64]) -> ProblemFile {
+        let mut f = self.base.clone();
+        for (s, v) in self.slots.iter().zip(x) {
+            s.set(&mut f, *v);
+        }
+        f
+    }
+
+    /// The problem with `x` put in.
+    pub fn problem_at(&self, x: &[f64]) -> Result<Problem, InputError> {
+        build::build(&self.name, "", &self.file_at(x))
+    }
+
+    /// [`SimNlp::problem_at`], patching the prebuilt problem where it can
+    /// (a value that is not finite is rebuilt, so it gets the build's error).
+    fn problem_for_run(&self, x: &[f64]) -> Result<Problem, InputError> {
+        match &self.prebuilt {
+            Some(pre) if x.iter().all(|v| v.is_finite()) => {
+                let mut p = pre.problem.clone();
+                for (places, v) in pre.places.iter().zip(x) {
+                    Prebuilt::put(&mut p, places, *v);
+                }
+                Ok(p)
+            }
+            _ => self.problem_at(x),
+        }
+    }
+
+    /// The simulator of the problem at `x`.
+    fn simulator_at(&self, x: &[f64]) -> Result<Simulator, EvalError> {
+        self.problem_for_run(x)
+            .map(Simulator::new)
+            .map_err(|e| EvalError(e.to_string()))
+    }
+
+    /// Flies the problem at `x`, recording the trajectory when asked or when
+    /// a path constraint needs it (so reports of the run can evaluate them).
+    pub fn run_at(&self, x: &[f64], record: bool) -> Result<Run, EvalError> {
+        let sim = self.simulator_at(x)?;
+        let fail = |e: SimError| EvalError(e.to_string());
+        if record || self.record {
+            return sim.run(RunOptions { record: true }).map_err(fail);
+        }
+        let base = self.reuse.best_for(&sim);
+        let (run, kept) = sim
+            .run_kept(base.as_ref().map(|b| (&b.0, &b.1)))
+            .map_err(fail)?;
+        self.reuse.set(x.to_vec(), Arc::new((sim, kept)));
+        Ok(run)
+    }
+
+    /// [`SimNlp::run_at`] for a point near one run before (a
+    /// finite-difference perturbation), keeping nothing: perturbations do
+    /// not push the points they are taken about out of the kept runs.
+    fn run_near(&self, x: &[f64]) -> Result<Run, EvalError> {
+        let sim = self.simulator_at(x)?;
+        match self.reuse.best_for(&sim) {
+            Some(b) if !self.record => sim.run_reusing(&b.0, &b.1).map(|(run, _)| run),
+            _ => sim.run(RunOptions {
+                record: self.record,
+            }),
+        }
+        .map_err(|e| EvalError(e.to_string()))
+    }
+
+    /// The objective (minimization form) and constraint values of a run.
+    fn eval_run(&self, run: &Run) -> Result<Eval, EvalError> {
+        let (obj, vals) = self.outputs(run)?;
+        let f = match (&self.objective, obj) {
+            (Some((_, info)), Some(v)) => {
+                if info.maximize {
+                    -v
+                } else {
+                    v
+                }
+            }
+            _ => 0.0,
+        };
+        let c = self
+            .cons
+            .iter()
+            .zip(vals)
+            .map(|((_, form), v)| form.c(v))
+            .collect();
+        Ok(Eval { f, c })
+    }
+
+    /// Named output values of a run: the objective (user sense) and each
+    /// constraint's value, in the units of their keys.
+    pub fn outputs(&self, run: &Run) -> Result<(Option<f64>, Vec<f64>), EvalError> {
+        let obj = match &self.objective {
+            None => None,
+            Some((o, _)) => Some(o.value(run)?),
+        };
+        let cons = self
+            .cons
+            .iter()
+            .map(|(o, _)| o.value(run))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok((obj, cons))
+    }
+
+    /// Target or bound of each constraint.
+    pub fn constraint_targets(&self) -> Vec<f64> {
+        self.cons.iter().map(|(_, f)| f.bound()).collect()
+    }
+}
+
+impl Nlp for SimNlp {
+    fn variables(&self) -> &[VarInfo] {
+        &self.vars
+    }
+    fn constraints(&self) -> &[ConInfo] {
+        &self.con_info
+    }
+    fn objective(&self) -> Option<&ObjInfo> {
+        self.objective.as_ref().map(|(_, i)| i)
+    }
+    fn eval(&self, x: &[f64]) -> Result<Eval, EvalError> {
+        self.eval_run(&self.run_at(x, self.record)?)
+    }
+    fn eval_near(&self, _base: &[f64], x: &[f64]) -> Result<Eval, EvalError> {
+        self.eval_run(&self.run_near(x)?)
+    }
+}

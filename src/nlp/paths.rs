@@ -1,0 +1,620 @@
+//! Problem paths: the numeric fields of a problem file that an independent
+//! variable, a batch column or a sweep may address, such as
+//! `phase.pitch_over_1.steering.pitch.c1`, `vehicle.orbiter.propellant_mass_kg`,
+//! `vehicle.booster.engine[1].thrust_vac_n`, `launch.azimuth_deg` or
+//! `phase.coast.end[0].value`; and the settings of `[optimize]` a batch may
+//! change (`optimize.constraint.altitude_m.target`, ...).
+
+use super::spec::{ConstraintFile, OptimizeFile};
+use crate::problem::error::did_you_mean;
+use crate::problem::file::{
+    EndsFile, EngineFile, LaunchFile, PhaseFile, PlanetFile, PolyFile, ProblemFile, SteeringFile,
+    VehicleFile,
+};
+
+/// A numeric field of a file struct: a plain number, or an optional one
+/// (unset reads as `None`; writing sets it).
+trait NumField {
+    fn read(&self) -> Option<f64>;
+    fn write(&mut self, v: f64);
+}
+
+impl NumField for f64 {
+    fn read(&self) -> Option<f64> {
+        Some(*self)
+    }
+    fn write(&mut self, v: f64) {
+        *self = v;
+    }
+}
+
+impl NumField for Option<f64> {
+    fn read(&self) -> Option<f64> {
+        *self
+    }
+    fn write(&mut self, v: f64) {
+        *self = Some(v);
+    }
+}
+
+/// An enum of the numeric fields of one file struct, its key being the
+/// field's name, with exhaustive reads and writes: a field added to the
+/// list is one line, and nothing can fall through to another field.
+macro_rules! fields {
+    ($(#[$doc:meta])* $name:ident of $ty:ty { $($variant:ident => $field:ident),* $(,)? }) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub(crate) enum $name { $($variant),* }
+
+        impl $name {
+            const ALL: &'static [$name] = &[$($name::$variant),*];
+
+            fn key(self) -> &'static str {
+                match self { $($name::$variant => stringify!($field)),* }
+            }
+
+            fn from_key(key: &str) -> Option<$name> {
+                Self::ALL.iter().copied().find(|f| f.key() == key)
+            }
+
+            fn keys() -> impl Iterator<Item = &'static str> {
+                Self::ALL.iter().map(|f| f.key())
+            }
+
+            fn get(self, s: &$ty) -> Option<f64> {
+                match self { $($name::$variant => NumField::read(&s.$field)),* }
+            }
+
+            fn set(self, s: &mut $ty, v: f64) {
+                match self { $($name::$variant => NumField::write(&mut s.$field, v)),* }
+            }
+        }
+    };
+}
+
+fields! {
+    /// Numeric fields of `[launch]`.
+    LaunchField of LaunchFile {
+        Latitude => latitude_deg,
+        Longitude => longitude_deg,
+        Altitude => altitude_m,
+        Azimuth => azimuth_deg,
+        SpeedInertial => speed_inertial_mps,
+        FlightPathAngle => flight_path_angle_deg,
+        Heading => heading_deg,
+    }
+}
+
+fields! {
+    /// Numeric fields of `[planet]`.
+    PlanetField of PlanetFile {
+        Radius => radius_m,
+        EquatorialRadius => equatorial_radius_m,
+        PolarRadius => polar_radius_m,
+        Mu => mu_m3ps2,
+        J2 => j2,
+        J3 => j3,
+        J4 => j4,
+        RotationRate => rotation_rate_radps,
+        UniformGravity => uniform_gravity_mps2,
+    }
+}
+
+fields! {
+    /// Numeric fields of a `[[vehicle]]`.
+    VehicleField of VehicleFile {
+        StructureMass => structure_mass_kg,
+        PropellantMass => propellant_mass_kg,
+        PayloadMass => payload_mass_kg,
+        ReferenceArea => reference_area_m2,
+    }
+}
+
+fields! {
+    /// Numeric fields of a `[[vehicle.engine]]`.
+    EngineField of EngineFile {
+        ThrustVac => thrust_vac_n,
+        IspVac => isp_vac_s,
+        ExitArea => exit_area_m2,
+        IncidencePitch => incidence_pitch_deg,
+        IncidenceYaw => incidence_yaw_deg,
+    }
+}
+
+fields! {
+    /// Numeric fields of a `[[phase]]`.
+    PhaseField of PhaseFile {
+        Step => step_s,
+        Throttle => throttle,
+        MaxSensedAcceleration => max_sensed_acceleration_mps2,
+        MaxDuration => max_duration_s,
+        Tolerance => tolerance,
+        MaxStep => max_step_s,
+    }
+}
+
+fields! {
+    /// The coefficients of a steering polynomial.
+    Coefficient of PolyFile {
+        C0 => c0,
+        C1 => c1,
+        C2 => c2,
+        C3 => c3,
+    }
+}
+
+/// The six steering angles a phase may set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Angle {
+    Roll,
+    Yaw,
+    Pitch,
+    Alpha,
+    Sideslip,
+    Bank,
+}
+
+impl Angle {
+    const ALL: [Angle; 6] = [
+        Angle::Roll,
+        Angle::Yaw,
+        Angle::Pitch,
+        Angle::Alpha,
+        Angle::Sideslip,
+        Angle::Bank,
+    ];
+
+    fn key(self) -> &'static str {
+        match self {
+            Angle::Roll => "roll",
+            Angle::Yaw => "yaw",
+            Angle::Pitch => "pitch",
+            Angle::Alpha => "alpha",
+            Angle::Sideslip => "sideslip",
+            Angle::Bank => "bank",
+        }
+    }
+
+    fn from_key(key: &str) -> Option<Angle> {
+        Angle::ALL.into_iter().find(|a| a.key() == key)
+    }
+
+    fn poly(self, s: &SteeringFile) -> Option<&PolyFile> {
+        match self {
+            Angle::Roll => s.roll.as_ref(),
+            Angle::Yaw => s.yaw.as_ref(),
+            Angle::Pitch => s.pitch.as_ref(),
+            Angle::Alpha => s.alpha.as_ref(),
+            Angle::Sideslip => s.sideslip.as_ref(),
+            Angle::Bank => s.bank.as_ref(),
+        }
+    }
+
+    fn poly_mut(self, s: &mut SteeringFile) -> Option<&mut PolyFile> {
+        match self {
+            Angle::Roll => s.roll.as_mut(),
+            Angle::Yaw => s.yaw.as_mut(),
+            Angle::Pitch => s.pitch.as_mut(),
+            Angle::Alpha => s.alpha.as_mut(),
+            Angle::Sideslip => s.sideslip.as_mut(),
+            Angle::Bank => s.bank.as_mut(),
+        }
+    }
+}
+
+/// A numeric field of the problem file, addressed by a problem path.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Slot {
+    Launch(LaunchField),
+    Planet(PlanetField),
+    Vehicle(usize, VehicleField),
+    Engine(usize, usize, EngineField),
+    Phase(usize, PhaseField),
+    Steering(usize, Angle, Coefficient),
+    EndValue(usize, usize),
+}
+
+/// Splits `engine[2]` into ("engine", Some(2)).
+fn indexed(seg: &str) -> (&str, Option<usize>) {
+    match seg.split_once('[') {
+        Some((name, rest)) => (name, rest.strip_suffix(']').and_then(|i| i.parse().ok())),
+        None => (seg, None),
+    }
+}
+
+/// "`what` has no numeric field 'f'", with the closest one.
+fn no_field<'a>(what: &str, f: &str, keys: impl Iterator<Item = &'a str>) -> String {
+    format!("{what} has no numeric field '{f}'{}", did_you_mean(f, keys))
+}
+
+impl Slot {
+    /// The field `path` addresses (it may be unset in the file).
+    pub(crate) fn address(file: &ProblemFile, path: &str) -> Result<Slot, String> {
+        let segs: Vec<&str> = path.split('.').collect();
+        let phase_idx = |name: &str| {
+            file.phase_index(name).ok_or_else(|| {
+                let names: Vec<String> =
+                    (0..file.phases.len()).map(|i| file.phase_name(i)).collect();
+                format!(
+                    "no phase is named '{name}'{}",
+                    did_you_mean(name, names.iter().map(String::as_str))
+                )
+            })
+        };
+        let vehicle_idx = |name: &str| {
+            file.vehicles
+                .iter()
+                .position(|v| v.name == name)
+                .ok_or_else(|| {
+                    format!(
+                        "no vehicle is named '{name}'{}",
+                        did_you_mean(name, file.vehicles.iter().map(|v| v.name.as_str()))
+                    )
+                })
+        };
+        let slot = match segs.as_slice() {
+            ["launch", f] => Slot::Launch(
+                LaunchField::from_key(f)
+                    .ok_or_else(|| no_field("launch", f, LaunchField::keys()))?,
+            ),
+            ["planet", f] => Slot::Planet(
+                PlanetField::from_key(f)
+                    .ok_or_else(|| no_field("planet", f, PlanetField::keys()))?,
+            ),
+            ["vehicle", v, f] => Slot::Vehicle(
+                vehicle_idx(v)?,
+                VehicleField::from_key(f)
+                    .ok_or_else(|| no_field("vehicle", f, VehicleField::keys()))?,
+            ),
+            ["vehicle", v, e, f] => {
+                let vi = vehicle_idx(v)?;
+                let (name, idx) = indexed(e);
+                if name != "engine" {
+                    return Err(format!("vehicle has no part '{e}' (engine[i])"));
+                }
+                let n = file.vehicles[vi].engines.len();
+                let ei = match idx {
+                    Some(i) => i,
+                    None if n == 1 => 0,
+                    None => return Err(format!("vehicle '{v}' has {n} engines: say engine[i]")),
+                };
+                if ei >= n {
+                    return Err(format!("vehicle '{v}' has no engine[{ei}]"));
+                }
+                Slot::Engine(
+                    vi,
+                    ei,
+                    EngineField::from_key(f)
+                        .ok_or_else(|| no_field("engine", f, EngineField::keys()))?,
+                )
+            }
+            ["phase", p, "steering", a, c] => {
+                let pi = phase_idx(p)?;
+                let angle = Angle::from_key(a).ok_or_else(|| {
+                    format!(
+                        "steering has no angle '{a}'{}",
+                        did_you_mean(a, Angle::ALL.iter().map(|a| a.key()))
+                    )
+                })?;
+                let k = Coefficient::from_key(c).ok_or_else(|| {
+                    format!(
+                        "steering coefficients are c0..c3, not '{c}'{}",
+                        did_you_mean(c, Coefficient::keys())
+                    )
+                })?;
+                let Some(pf) = poly(file, pi, angle) else {
+                    return Err(format!(
+                        "phase '{p}' does not set steering.{} (it inherits it); set it in that phase first",
+                        angle.key()
+                    ));
+                };
+                if k == Coefficient::C0 && pf.c0.is_none() {
+                    return Err(format!(
+                        "phase '{p}' continues steering.{} from the previous phase (no c0); give c0 to optimize it",
+                        angle.key()
+                    ));
+                }
+                Slot::Steering(pi, angle, k)
+            }
+            ["phase", p, e, "value"] => {
+                let pi = phase_idx(p)?;
+                let (name, idx) = indexed(e);
+                if name != "end" {
+                    return Err(format!("phase has no part '{e}'"));
+                }
+                let n = match &file.phases[pi].end {
+                    Some(EndsFile::One(_)) => 1,
+                    Some(EndsFile::Many(v)) => v.len(),
+                    None => 0,
+                };
+                let i = idx.unwrap_or(0);
+                if i >= n {
+                    return Err(format!("phase '{p}' has no end[{i}]"));
+                }
+                Slot::EndValue(pi, i)
+            }
+            ["phase", p, f] => Slot::Phase(
+                phase_idx(p)?,
+                PhaseField::from_key(f).ok_or_else(|| no_field("phase", f, PhaseField::keys()))?,
+            ),
+            _ => {
+                return Err("expected launch.FIELD, planet.FIELD, vehicle.NAME.FIELD, vehicle.NAME.engine[i].FIELD, \
+                            phase.NAME.FIELD, phase.NAME.steering.ANGLE.cK or phase.NAME.end[i].value"
+                    .into());
+            }
+        };
+        Ok(slot)
+    }
+
+    /// Like [`Slot::address`], and the file must give it a value to start from.
+    pub(crate) fn resolve(file: &ProblemFile, path: &str) -> Result<Slot, String> {
+        let slot = Slot::address(file, path)?;
+        slot.get(file)
+            .ok_or_else(|| format!("'{path}' has no value in the file to start from"))?;
+        Ok(slot)
+    }
+
+    /// The field's value (None when unset).
+    pub(crate) fn get(&self, f: &ProblemFile) -> Option<f64> {
+        match *self {
+            Slot::Launch(k) => k.get(&f.launch),
+            Slot::Planet(k) => k.get(&f.planet),
+            Slot::Vehicle(i, k) => k.get(f.vehicles.get(i)?),
+            Slot::Engine(i, j, k) => k.get(f.vehicles.get(i)?.engines.get(j)?),
+            Slot::Phase(i, k) => k.get(f.phases.get(i)?),
+            Slot::Steering(i, angle, k) => k.get(poly(f, i, angle)?),
+            Slot::EndValue(i, j) => match f.phases.get(i)?.end.as_ref()? {
+                EndsFile::One(e) => Some(e.value),
+                EndsFile::Many(v) => Some(v.get(j)?.value),
+            },
+        }
+    }
+
+    /// Writes the field (an address that no longer exists is left alone:
+    /// slots are made from the file they are written to).
+    pub(crate) fn set(&self, f: &mut ProblemFile, v: f64) {
+        match *self {
+            Slot::Launch(k) => k.set(&mut f.launch, v),
+            Slot::Planet(k) => k.set(&mut f.planet, v),
+            Slot::Vehicle(i, k) => {
+                if let Some(s) = f.vehicles.get_mut(i) {
+                    k.set(s, v)
+                }
+            }
+            Slot::Engine(i, j, k) => {
+                if let Some(s) = f.vehicles.get_mut(i).and_then(|s| s.engines.get_mut(j)) {
+                    k.set(s, v)
+                }
+            }
+            Slot::Phase(i, k) => {
+                if let Some(s) = f.phases.get_mut(i) {
+                    k.set(s, v)
+                }
+            }
+            Slot::Steering(i, angle, k) => {
+                if let Some(s) = poly_mut(f, i, angle) {
+                    k.set(s, v)
+                }
+            }
+            Slot::EndValue(i, j) => match f.phases.get_mut(i).and_then(|p| p.end.as_mut()) {
+                Some(EndsFile::One(e)) => e.value = v,
+                Some(EndsFile::Many(es)) => {
+                    if let Some(e) = es.get_mut(j) {
+                        e.value = v
+                    }
+                }
+                None => {}
+            },
+        }
+    }
+}
+
+fn poly(f: &ProblemFile, i: usize, angle: Angle) -> Option<&PolyFile> {
+    angle.poly(f.phases.get(i)?.steering.as_ref()?)
+}
+
+fn poly_mut(f: &mut ProblemFile, i: usize, angle: Angle) -> Option<&mut PolyFile> {
+    angle.poly_mut(f.phases.get_mut(i)?.steering.as_mut()?)
+}
+
+/// Sets the numeric field `path` of a problem file: any path an independent
+/// variable may use, or a setting of `[optimize]`: `optimize.max_iterations`,
+/// `optimize.optimality_tolerance`, `optimize.fd_step`, `optimize.max_step`,
+/// `optimize.objective.scale`, `optimize.variable[i].lower|upper|typical`,
+/// `optimize.constraint[i].target|min|max|tolerance` or, when one constraint is
+/// on that state variable, `optimize.constraint.VARIABLE.FIELD`.
+pub fn set_path(file: &mut ProblemFile, path: &str, value: f64) -> Result<(), String> {
+    if !value.is_finite() {
+        return Err(format!("{value} is not a finite number"));
+    }
+    if let Some(rest) = path.strip_prefix("optimize.") {
+        return set_optimize(file, rest, value);
+    }
+    Slot::address(file, path)?.set(file, value);
+    Ok(())
+}
+
+fn set_optimize(file: &mut ProblemFile, rest: &str, value: f64) -> Result<(), String> {
+    let Some(section) = &file.optimize else {
+        return Err("the problem has no [optimize] section".into());
+    };
+    let mut opt: OptimizeFile = section
+        .clone()
+        .try_into()
+        .map_err(|e: toml::de::Error| format!("[optimize]: {}", e.message()))?;
+    let segs: Vec<&str> = rest.split('.').collect();
+    let constraint_field = |c: &mut ConstraintFile, name: &str, f: &str| -> Result<(), String> {
+        let equality = c.target.is_some();
+        match f {
+            "target" if equality => c.target = Some(value),
+            "min" | "max" if equality => {
+                return Err(format!("{name} is an equality (target); set its target"));
+            }
+            "target" => return Err(format!("{name} is an inequality; set its min or max")),
+            "min" => c.min = Some(value),
+            "max" => c.max = Some(value),
+            "tolerance" => c.tolerance = Some(value),
+            _ => {
+                return Err(format!(
+                    "a constraint has target, min, max and tolerance, not '{f}'"
+                ));
+            }
+        }
+        Ok(())
+    };
+    match segs.as_slice() {
+        ["max_iterations"] => {
+            if !(value >= 1.0 && value.fract() == 0.0 && value < 1e9) {
+                return Err(format!(
+                    "max_iterations must be a whole number >= 1, not {value}"
+                ));
+            }
+            opt.max_iterations = Some(value as usize);
+        }
+        ["optimality_tolerance"] => opt.optimality_tolerance = Some(value),
+        ["fd_step"] => opt.fd_step = Some(value),
+        ["max_step"] => opt.max_step = Some(value),
+        ["objective", "scale"] => {
+            opt.objective
+                .as_mut()
+                .ok_or("the problem has no [optimize.objective]")?
+                .scale = Some(value);
+        }
+        [c, f] if indexed(c).0 == "constraint" => {
+            let n = opt.constraints.len();
+            let i = indexed(c)
+                .1
+                .filter(|i| *i < n)
+                .ok_or_else(|| format!("there are {n} constraints: constraint[0..{n}]"))?;
+            constraint_field(&mut opt.constraints[i], &format!("constraint[{i}]"), f)?;
+        }
+        ["constraint", var, f] => {
+            let on: Vec<usize> = (0..opt.constraints.len())
+                .filter(|i| opt.constraints[*i].variable == *var)
+                .collect();
+            match on.as_slice() {
+                [i] => constraint_field(&mut opt.constraints[*i], &format!("constraint.{var}"), f)?,
+                [] => return Err(format!("no constraint is on '{var}'")),
+                _ => {
+                    return Err(format!(
+                        "{} constraints are on '{var}': say constraint[i] (i in {on:?})",
+                        on.len()
+                    ));
+                }
+            }
+        }
+        [v, f] if indexed(v).0 == "variable" => {
+            let n = opt.variables.len();
+            let i = indexed(v)
+                .1
+                .filter(|i| *i < n)
+                .ok_or_else(|| format!("there are {n} variables: variable[0..{n}]"))?;
+            let var = &mut opt.variables[i];
+            match *f {
+                "lower" => var.lower = Some(value),
+                "upper" => var.upper = Some(value),
+                "typical" => var.typical = Some(value),
+                _ => {
+                    return Err(format!(
+                        "a variable has lower, upper and typical, not '{f}'"
+                    ));
+                }
+            }
+        }
+        _ => {
+            return Err("expected optimize.max_iterations, optimality_tolerance, fd_step, max_step, \
+                        objective.scale, variable[i].FIELD, constraint[i].FIELD or constraint.VARIABLE.FIELD"
+                .into());
+        }
+    }
+    file.optimize = Some(toml::Value::try_from(&opt).map_err(|e| e.to_string())?);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shuttle() -> ProblemFile {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/shuttle_ascent.toml");
+        let text = std::fs::read_to_string(path).unwrap();
+        crate::problem::build::parse_toml("shuttle_ascent.toml", &text)
+            .unwrap()
+            .1
+    }
+
+    /// The leaves of a TOML value as (dotted path, value).
+    fn leaves(prefix: &str, v: &toml::Value, out: &mut Vec<(String, toml::Value)>) {
+        match v {
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    leaves(&format!("{prefix}.{k}"), v, out)
+                }
+            }
+            toml::Value::Array(a) => {
+                for (i, v) in a.iter().enumerate() {
+                    leaves(&format!("{prefix}[{i}]"), v, out)
+                }
+            }
+            other => out.push((prefix.to_string(), other.clone())),
+        }
+    }
+
+    /// Every field of every list writes its own field and nothing else:
+    /// the file written with a probe value differs from the original in
+    /// that one leaf, which holds the probe.
+    #[test]
+    fn every_field_writes_itself_and_nothing_else() {
+        let mut base = shuttle();
+        // c0 is addressable only where the file gives it.
+        let liftoff = base.phases[0].steering.as_mut().unwrap();
+        liftoff.pitch.as_mut().unwrap().c0 = Some(0.0);
+        let flat = |f: &ProblemFile| {
+            let mut out = Vec::new();
+            leaves("", &toml::Value::try_from(f).unwrap(), &mut out);
+            out
+        };
+        let original = flat(&base);
+        let mut paths: Vec<String> = Vec::new();
+        paths.extend(LaunchField::keys().map(|k| format!("launch.{k}")));
+        paths.extend(PlanetField::keys().map(|k| format!("planet.{k}")));
+        paths.extend(VehicleField::keys().map(|k| format!("vehicle.first_stage.{k}")));
+        paths.extend(EngineField::keys().map(|k| format!("vehicle.first_stage.engine[0].{k}")));
+        paths.extend(PhaseField::keys().map(|k| format!("phase.liftoff.{k}")));
+        paths.extend(Coefficient::keys().map(|k| format!("phase.liftoff.steering.pitch.{k}")));
+        paths.push("phase.liftoff.end[0].value".into());
+        assert_eq!(paths.len(), 7 + 9 + 4 + 5 + 6 + 4 + 1);
+        for path in &paths {
+            let slot = Slot::address(&base, path).unwrap_or_else(|e| panic!("{path}: {e}"));
+            let mut f = base.clone();
+            slot.set(&mut f, 1234.5);
+            assert_eq!(slot.get(&f), Some(1234.5), "{path}");
+            let key = path.rsplit('.').next().unwrap();
+            let changed: Vec<(String, toml::Value)> = flat(&f)
+                .into_iter()
+                .filter(|leaf| !original.contains(leaf))
+                .collect();
+            assert_eq!(changed.len(), 1, "{path}: {changed:?}");
+            assert!(
+                changed[0].0.ends_with(&format!(".{key}"))
+                    && changed[0].1.as_float() == Some(1234.5),
+                "{path}: {changed:?}"
+            );
+            let gone = original
+                .iter()
+                .filter(|leaf| !flat(&f).contains(leaf))
+                .count();
+            assert!(gone <= 1, "{path} removed other values");
+        }
+    }
+
+    #[test]
+    fn unknown_fields_say_the_closest_one() {
+        let f = shuttle();
+        let e = Slot::address(&f, "launch.azimuth").unwrap_err();
+        assert!(e.contains("did you mean 'azimuth_deg'"), "{e}");
+        let e = Slot::address(&f, "phase.liftof.step_s").unwrap_err();
+        assert!(e.contains("did you mean 'liftoff'"), "{e}");
+    }
+}
