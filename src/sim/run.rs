@@ -1,0 +1,201 @@
+//! What a simulation gives: the run (how it ended, the phases flown with
+//! their end states, the recorded trajectory) or the error that stopped it.
+
+use crate::state::{N_VARS, Var};
+
+/// An inertial speed no flight from a planet reaches (Earth escape is 11.2
+/// km/s, a heliocentric orbit at 1 AU 30 km/s): a state beyond it is a
+/// diverged integration, not a trajectory.
+pub const DIVERGED_SPEED_MPS: f64 = 1e5;
+
+/// A simulation that could not be completed (the optimizer can step back from it).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// The state became NaN or infinite.
+    #[error("state became non-finite in phase '{phase}' at t = {time_s:.3} s")]
+    NonFinite {
+        /// Phase name.
+        phase: String,
+        /// Time of the failure.
+        time_s: f64,
+    },
+    /// The vehicle mass fell to zero or below.
+    #[error("mass is not positive ({mass_kg:.3} kg) in phase '{phase}' at t = {time_s:.3} s")]
+    NonPositiveMass {
+        /// Phase name.
+        phase: String,
+        /// Time of the failure.
+        time_s: f64,
+        /// The mass reached.
+        mass_kg: f64,
+    },
+    /// The inertial speed passed [`DIVERGED_SPEED_MPS`]: a fixed step far too
+    /// long for the dynamics there (a dive into dense air at hundreds of g),
+    /// where RK4 blows up instead of giving a state to report.
+    #[error(
+        "the integration diverged in phase '{phase}' at t = {time_s:.3} s (inertial speed {speed_mps:.3e} m/s): the step is too long for the dynamics there; shorten step_s"
+    )]
+    Diverged {
+        /// Phase name.
+        phase: String,
+        /// Time of the failure.
+        time_s: f64,
+        /// The speed reached.
+        speed_mps: f64,
+    },
+    /// The adaptive step fell below its floor.
+    #[error("step size collapsed to {step_s:e} s in phase '{phase}' at t = {time_s:.3} s")]
+    StepTooSmall {
+        /// Phase name.
+        phase: String,
+        /// Time of the failure.
+        time_s: f64,
+        /// The step reached.
+        step_s: f64,
+    },
+    /// A phase needed more steps than the safety limit.
+    #[error("more than {limit} integration steps in phase '{phase}'")]
+    TooManySteps {
+        /// Phase name.
+        phase: String,
+        /// The step limit.
+        limit: usize,
+    },
+    /// Table segments or the autothrottle switched more often in one phase
+    /// than the safety limit (a mode chattering on its boundary).
+    #[error("more than {limit} mode switches in phase '{phase}' (chattering at t = {time_s} s)")]
+    TooManySwitches {
+        /// Phase name.
+        phase: String,
+        /// The switch limit.
+        limit: usize,
+        /// Time of the last switch.
+        time_s: f64,
+    },
+}
+
+/// Why a phase ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EndReason {
+    /// End condition number `index` of the phase was met.
+    Event {
+        /// Position in the phase's `end` list.
+        index: usize,
+        /// The variable that reached its value.
+        var: Var,
+        /// The value (SI).
+        value: f64,
+    },
+    /// The phase reached its maximum duration.
+    TimeLimit {
+        /// The limit.
+        max_duration_s: f64,
+    },
+    /// Altitude reached zero while descending.
+    GroundImpact,
+}
+
+impl std::fmt::Display for EndReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EndReason::Event { var, value, .. } => {
+                write!(f, "{} = {}", var.key(), value * var.display_scale())
+            }
+            EndReason::TimeLimit { max_duration_s } => write!(f, "time limit ({max_duration_s} s)"),
+            EndReason::GroundImpact => write!(f, "ground impact"),
+        }
+    }
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunStatus {
+    /// Every phase ended by one of its end conditions.
+    Completed,
+    /// The vehicle hit the ground.
+    GroundImpact,
+    /// A phase ran into its maximum duration.
+    PhaseTimeLimit,
+}
+
+impl RunStatus {
+    /// Short lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            RunStatus::Completed => "completed",
+            RunStatus::GroundImpact => "ground_impact",
+            RunStatus::PhaseTimeLimit => "phase_time_limit",
+        }
+    }
+}
+
+/// All catalogue values at one instant (SI).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    /// Every catalogue variable, SI, indexed by `Var::index`.
+    pub values: [f64; N_VARS],
+}
+
+impl Snapshot {
+    /// SI value.
+    pub fn get(&self, var: Var) -> f64 {
+        self.values[var.index()]
+    }
+    /// Value in the unit of the variable's key.
+    pub fn display(&self, var: Var) -> f64 {
+        self.values[var.index()] * var.display_scale()
+    }
+}
+
+/// The outcome of one phase.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhaseOutcome {
+    /// Phase name.
+    pub name: String,
+    /// Why it ended.
+    pub reason: EndReason,
+    /// The state at its end.
+    pub end: Snapshot,
+    /// Integration steps taken.
+    pub steps: usize,
+}
+
+/// One recorded trajectory point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrajectoryPoint {
+    /// Index of the phase the point belongs to.
+    pub phase: usize,
+    /// Every catalogue variable, SI.
+    pub values: [f64; N_VARS],
+}
+
+/// Result of one simulation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Run {
+    /// How the run ended.
+    pub status: RunStatus,
+    /// The phases flown, in order.
+    pub phases: Vec<PhaseOutcome>,
+    /// Empty unless recording was asked for.
+    pub trajectory: Vec<TrajectoryPoint>,
+    /// Derivative evaluations used.
+    pub evaluations: usize,
+}
+
+impl Run {
+    /// The state at the end of the run.
+    pub fn final_state(&self) -> Option<&Snapshot> {
+        self.phases.last().map(|p| &p.end)
+    }
+    /// The end state of the phase called `name`.
+    pub fn phase_end(&self, name: &str) -> Option<&Snapshot> {
+        self.phases.iter().find(|p| p.name == name).map(|p| &p.end)
+    }
+}
+
+/// Run options.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RunOptions {
+    /// Record every integration step (for CSV output and plots).
+    pub record: bool,
+}

@@ -1,0 +1,245 @@
+//! Mode switches inside a phase: the segment each aerodynamic-table axis
+//! is held in and whether the autothrottle holds its limit. With
+//! `locate_switches` a step holds the modes it started in; a switch due
+//! within it (a breakpoint crossed, the autothrottle's switching function
+//! turning positive) is located like an event, and a table axis that leaves
+//! its segment and returns within one step is searched for where the
+//! parabola through its recent values says it may. An RK4 grid step split
+//! at switches is given the truncation error of the unsplit one.
+
+use super::ctx::{PhaseRt, Y};
+use super::events::{Ev, EvKind, Parabola, peak_search};
+use super::{Point, Run, Simulator};
+use crate::models::aero::{Axis, segment};
+use crate::problem::Direction;
+use crate::state::Var;
+
+/// The table axes watched for segment switches (each distinct axis once),
+/// with their index and held segment.
+pub(super) fn watched_axes<'a>(
+    ph: &'a PhaseRt,
+) -> impl Iterator<Item = (usize, (&'a usize, &'a Axis))> {
+    let axes = ph.segments.iter().zip(ph.vehicle.aero.axes());
+    axes.enumerate().filter(|(k, _)| ph.axis_primary[*k] == *k)
+}
+
+/// The time and table-axis values of the point before the current one
+/// (time NaN: none yet), for the parabolas through the last three points.
+pub(super) struct AxisHistory {
+    pub t: f64,
+    pub values: Vec<f64>,
+}
+
+impl AxisHistory {
+    pub fn new(axes: usize) -> Self {
+        AxisHistory {
+            t: f64::NAN,
+            values: vec![0.0; axes],
+        }
+    }
+
+    /// Stores the time and table-axis values of `p`.
+    pub fn remember(&mut self, sim: &Simulator, ph: &PhaseRt, p: &Point) {
+        self.t = p.t;
+        for (v, axis) in self.values.iter_mut().zip(ph.vehicle.aero.axes()) {
+            *v = p.ctx.value(axis.var, &sim.env);
+        }
+    }
+}
+
+/// An RK4 grid step being split at located switches: its start, the same
+/// pieces flown in its starting modes (up to the last switch), and the
+/// unsplit step first tried (end time and state).
+pub(super) struct Split {
+    pub base: Point,
+    pub chain: Point,
+    pub unsplit: (f64, Y),
+}
+
+impl Simulator {
+    /// Sets the held modes (table segments, autothrottle) from the values at `p`.
+    pub(super) fn set_modes(&self, ph: &mut PhaseRt, p: &Point) {
+        for (seg, axis) in ph.segments.iter_mut().zip(ph.vehicle.aero.axes()) {
+            let xs = &axis.breakpoints;
+            let x = p.ctx.value(axis.var, &self.env);
+            // A located crossing usually lands exactly on the breakpoint: a tie
+            // means the held segment is being left across that breakpoint.
+            *seg = if !ph.frozen {
+                segment(xs, x)
+            } else if *seg < xs.len() && x == xs[*seg] {
+                *seg + 1
+            } else if *seg >= 1 && x == xs[*seg - 1] {
+                *seg - 1
+            } else {
+                segment(xs, x)
+            };
+        }
+        if ph.frozen {
+            if p.ctx.throttle_switch > 0.0 {
+                ph.limiting = !ph.limiting;
+            }
+        } else {
+            let a_max = ph.max_sensed_acceleration_mps2;
+            ph.limiting = ph.burning
+                && a_max.is_finite()
+                && ph.propulsion.onset(
+                    ph.throttle,
+                    a_max,
+                    &p.ctx.aero_body_n,
+                    p.ctx.atm.pressure_pa,
+                    p.ctx.mass_kg,
+                ) > 0.0;
+        }
+        ph.frozen = true;
+    }
+
+    /// Mode switches due between `cur` and `next`: an axis leaving its held
+    /// segment (crossing the breakpoint on that side) or the autothrottle
+    /// switching function turning positive.
+    pub(super) fn switches(&self, ph: &PhaseRt, next: &Point, out: &mut Vec<Ev>) {
+        out.clear();
+        for (k, (seg, axis)) in watched_axes(ph) {
+            let xs = &axis.breakpoints;
+            let now = segment(xs, next.ctx.value(axis.var, &self.env));
+            if now != *seg {
+                let (boundary, dir) = if now > *seg {
+                    (xs[*seg], Direction::Increasing)
+                } else {
+                    (xs[*seg - 1], Direction::Decreasing)
+                };
+                out.push(Ev {
+                    kind: EvKind::Segment(k),
+                    var: axis.var,
+                    target: boundary,
+                    dir,
+                });
+            }
+        }
+        if next.ctx.throttle_switch > 0.0 {
+            out.push(Ev {
+                kind: EvKind::Throttle,
+                var: Var::Throttle,
+                target: 0.0,
+                dir: Direction::Increasing,
+            });
+        }
+    }
+
+    /// A table axis that leaves its held segment and returns within the step
+    /// `cur → end` (`h`), both ends inside it: the entry crossing, located.
+    /// Searched only where the parabola through the previous point, `cur` and
+    /// `end` puts an extremum inside the step near a boundary.
+    pub(super) fn hidden_excursion(
+        &self,
+        ph: &PhaseRt,
+        cur: &Point,
+        prev: &AxisHistory,
+        end: &Point,
+        h: f64,
+        run: &mut Run,
+    ) -> Option<(Ev, Point, f64)> {
+        let (t_prev, v_prev) = (prev.t, &prev.values);
+        let (t0, t1) = (cur.t, end.t);
+        if !(t1 > t0 && t0 > t_prev) {
+            return None;
+        }
+        let mut found: Option<(Ev, Point, f64)> = None;
+        for (k, (seg, axis)) in watched_axes(ph) {
+            let xs = &axis.breakpoints;
+            let v0 = cur.ctx.value(axis.var, &self.env);
+            let v1 = end.ctx.value(axis.var, &self.env);
+            let Some(q) = Parabola::through((t_prev, v_prev[k]), (t0, v0), (t1, v1)) else {
+                continue;
+            };
+            let t_ext = q.extremum_time(t0);
+            if !(t_ext > t0 && t_ext < t1) {
+                continue;
+            }
+            let v_ext = q.extremum_value(v0);
+            let (boundary, sign) = if q.c < 0.0 {
+                match xs.get(*seg) {
+                    Some(b) => (*b, 1.0),
+                    None => continue,
+                }
+            } else {
+                match seg.checked_sub(1).and_then(|i| xs.get(i)) {
+                    Some(b) => (*b, -1.0),
+                    None => continue,
+                }
+            };
+            let gap = |v: f64| sign * (v - boundary);
+            // Outside by more than the parabola's own bulge: nothing hidden.
+            let d = t1 - t0;
+            if !(gap(v0) < 0.0 && gap(v1) < 0.0) || gap(v_ext) < -q.c.abs() * d * d {
+                continue;
+            }
+            let h_lim = found.as_ref().map_or(h, |f| f.2);
+            let probe = |tau: f64| {
+                let p = self.fixed_step(ph, cur, tau, None, run);
+                (sign * (p.ctx.value(axis.var, &self.env) - boundary), p)
+            };
+            if let Some((tau, p)) = peak_search(probe, h_lim, q.c.abs()) {
+                let ev = Ev {
+                    kind: EvKind::Segment(k),
+                    var: axis.var,
+                    target: boundary,
+                    dir: if sign > 0.0 {
+                        Direction::Increasing
+                    } else {
+                        Direction::Decreasing
+                    },
+                };
+                let g0 = self.g(&ev, cur);
+                let g1 = self.g(&ev, &p);
+                let (q, hq) = self.locate(ph, cur, &ev, (g0, None), tau, g1, run);
+                found = Some((ev, q, hq));
+            }
+        }
+        found
+    }
+
+    /// Adds to `end` (reached through pieces split at mode switches since
+    /// the split's base) the difference between one RK4 step `base → end`
+    /// and the same pieces, both flown in the modes held at the base
+    /// (`ph_l`; the split's chain is those pieces up to the last switch).
+    /// The split step then has the truncation error of the unsplit one: a
+    /// switch pair that appears with the inputs (a table axis dipping across
+    /// a breakpoint) changes the result by the physics of the dip (∝ width³)
+    /// instead of by moving RK4 nodes (∝ √ of the input change), which kept
+    /// the results from being smooth.
+    pub(super) fn apply_split_correction(
+        &self,
+        ph: &PhaseRt,
+        ph_l: &PhaseRt,
+        split: &Split,
+        end: &mut Point,
+        run: &mut Run,
+    ) {
+        let Split {
+            base,
+            chain,
+            unsplit,
+        } = split;
+        let t_e = end.t;
+        if t_e <= base.t {
+            return;
+        }
+        // The unsplit step is the one first tried from `base`, unless an
+        // event cut the grid step short.
+        let full = if unsplit.0 == t_e {
+            unsplit.1
+        } else {
+            self.rk4(ph_l, base, t_e - base.t, Some(t_e), run).y
+        };
+        let last = if t_e > chain.t {
+            self.rk4(ph_l, chain, t_e - chain.t, Some(t_e), run)
+        } else {
+            chain.clone()
+        };
+        for ((y, f), l) in end.y.iter_mut().zip(&full).zip(&last.y) {
+            *y += f - l;
+        }
+        end.f = end.ctx.eval(&self.env, ph, end.t, end.tp, &end.y);
+        run.evaluations += 1;
+    }
+}
