@@ -17,9 +17,9 @@ use super::nlp::{Eval, EvalError, Scaled};
 /// and hands tasks out from one queue in that order. The calling thread
 /// takes tasks too, and helpers join from the pool as they wake: a solver's
 /// batch follows serial work during which the pool has gone to sleep, and
-/// handing the whole batch to the pool made it wait for two wake-ups
-/// (shuttle SQP solve 32 → 25 ms). What it remembers decides only the order
-/// of work, never a result: results are returned in index order.
+/// handing the whole batch to the pool would wait for two wake-ups. What it
+/// remembers decides only the order of work, never a result: results are
+/// returned in index order.
 #[derive(Debug, Default)]
 pub struct Schedule {
     seconds: Mutex<Vec<f64>>,

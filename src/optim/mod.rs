@@ -1,13 +1,20 @@
 //! Optimizers over a black-box [`Nlp`]: SQP with Clarabel QP subproblems
-//! ([`sqp`]) and POST's projected-gradient method ([`pgm`]). Both share the
-//! settings, the iteration log, finite differences ([`fd`]) and the result
-//! type. Not converging is a status, never an error.
+//! (`sqp`) and POST's projected-gradient method (`pgm`). Both run in one
+//! iteration loop (`driver`: the iteration count, the best point, the
+//! history, the observer, POST's stall rule, the final status) and share the
+//! settings, finite differences ([`fd`]), the first-order optimality tests
+//! (`kkt`) and the result type. Not converging is a status, never an error.
+//!
+//! Knows nothing of rockets: it sees only the [`Nlp`] trait.
 
+mod dense;
+mod driver;
 pub mod fd;
+mod kkt;
 pub mod nlp;
-pub mod pgm;
+mod pgm;
 pub mod qp;
-pub mod sqp;
+mod sqp;
 
 pub use fd::FdKind;
 pub use nlp::{ConInfo, ConKind, Eval, EvalError, Nlp, ObjInfo, VarInfo};
@@ -161,149 +168,17 @@ pub struct Solution {
 
 /// Solves with the method in `settings`, reporting each iteration to `observer`.
 pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Iteration)) -> Solution {
+    let (st, start) = match driver::State::start(nlp, observer) {
+        Ok(s) => s,
+        Err(failed) => return failed,
+    };
     match settings.method {
-        Method::Sqp => sqp::solve(nlp, settings, observer),
-        Method::Pgm => pgm::solve(nlp, settings, observer),
+        Method::Sqp => driver::drive(
+            st,
+            |st, x, e| sqp::Sqp::new(st, settings, x, e),
+            start,
+            settings,
+        ),
+        Method::Pgm => driver::drive(st, |_, x, e| pgm::Pgm::new(settings, x, e), start, settings),
     }
-}
-
-/// Shared bookkeeping of both methods.
-pub(crate) struct Tracker<'a> {
-    pub sc: nlp::Scaled<'a>,
-    pub evaluations: usize,
-    pub history: Vec<Iteration>,
-    pub best: (Vec<f64>, Eval),
-}
-
-impl<'a> Tracker<'a> {
-    /// Evaluates the start; `Err` is the failed solution.
-    #[allow(clippy::result_large_err)] // the failed solution is the result
-    pub fn start(nlp: &'a dyn Nlp) -> Result<(Self, Vec<f64>, Eval), Solution> {
-        let x0: Vec<f64> = nlp
-            .variables()
-            .iter()
-            .map(|v| v.initial.clamp(v.lower, v.upper))
-            .collect();
-        let e0 = nlp.eval(&x0).map_err(|e| Solution {
-            status: Status::SimulationFailed,
-            message: format!("the starting point cannot be evaluated: {e}"),
-            x: x0.clone(),
-            objective: f64::NAN,
-            c: vec![f64::NAN; nlp.constraints().len()],
-            max_violation: f64::INFINITY,
-            iterations: 0,
-            evaluations: 1,
-            history: Vec::new(),
-        })?;
-        let sc = nlp::Scaled::new(nlp, e0.f);
-        let xh: Vec<f64> = x0.iter().zip(&sc.typ).map(|(x, t)| x / t).collect();
-        let e = Eval {
-            f: e0.f / sc.fs,
-            c: e0.c.iter().zip(&sc.cs).map(|(c, s)| c / s).collect(),
-        };
-        let t = Tracker {
-            sc,
-            evaluations: 1,
-            history: Vec::new(),
-            best: (xh.clone(), e.clone()),
-        };
-        Ok((t, xh, e))
-    }
-
-    /// User-facing objective of a scaled evaluation.
-    pub fn objective(&self, e: &Eval) -> f64 {
-        match self.sc.nlp.objective() {
-            None => 0.0,
-            Some(o) => {
-                let f = e.f * self.sc.fs;
-                if o.maximize { -f } else { f }
-            }
-        }
-    }
-
-    /// Keeps the best point: least violation above tolerance, then lowest f.
-    pub fn offer(&mut self, xh: &[f64], e: &Eval) {
-        let v = self.sc.violation(&e.c).max(1.0);
-        let vb = self.sc.violation(&self.best.1.c).max(1.0);
-        if v < vb || (v == vb && e.f < self.best.1.f) {
-            self.best = (xh.to_vec(), e.clone());
-        }
-    }
-
-    /// Derivatives at `xh` (or the ones given), counted; the gradient is zero
-    /// when targeting. `Err` (the iteration logged) carries the reason.
-    #[allow(clippy::too_many_arguments)]
-    pub fn derivatives(
-        &mut self,
-        observer: &mut dyn FnMut(&Iteration),
-        k: usize,
-        xh: &[f64],
-        e: &Eval,
-        settings: &Settings,
-        last_step: f64,
-        given: Option<fd::Sensitivities>,
-    ) -> Result<(fd::Sensitivities, Vec<f64>), String> {
-        let sens = match given.map_or_else(
-            || fd::sensitivities(&self.sc, xh, e, settings.fd, settings.step()),
-            Ok,
-        ) {
-            Ok(s) => s,
-            Err(err) => {
-                self.log(observer, k, e, f64::NAN, last_step);
-                return Err(format!("finite differences failed: {err}"));
-            }
-        };
-        self.evaluations += sens.evaluations;
-        let g = if self.sc.nlp.objective().is_none() {
-            vec![0.0; xh.len()]
-        } else {
-            sens.grad.clone()
-        };
-        Ok((sens, g))
-    }
-
-    pub fn log(
-        &mut self,
-        observer: &mut dyn FnMut(&Iteration),
-        iteration: usize,
-        e: &Eval,
-        optimality: f64,
-        step: f64,
-    ) {
-        let it = Iteration {
-            iteration,
-            objective: self.objective(e),
-            max_violation: self.sc.violation(&e.c),
-            optimality,
-            step,
-            evaluations: self.evaluations,
-        };
-        observer(&it);
-        self.history.push(it);
-    }
-
-    pub fn finish(self, status: Status, message: impl Into<String>, iterations: usize) -> Solution {
-        let (xh, e) = &self.best;
-        Solution {
-            status,
-            message: message.into(),
-            x: self.sc.unscale(xh),
-            objective: self.objective(e),
-            c: e.c.iter().zip(&self.sc.cs).map(|(c, s)| c * s).collect(),
-            max_violation: self.sc.violation(&e.c),
-            iterations,
-            evaluations: self.evaluations,
-            history: self.history,
-        }
-    }
-}
-
-/// Inner product.
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// Largest absolute entry.
-pub(crate) fn norm_inf(a: &[f64]) -> f64 {
-    a.iter().fold(0.0, |m, x| m.max(x.abs()))
 }

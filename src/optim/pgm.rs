@@ -27,7 +27,7 @@
 //!    the correction alone can be simulated (it flies too far), the whole
 //!    step is shortened to ½, ¼ or ⅛ until one can.
 //!
-//! Choices where PGM.md leaves room: Δφ_d starts at 1e-3 of the scaled cost
+//! Choices where docs/pgm.md leaves room: Δφ_d starts at 1e-3 of the scaled cost
 //! and follows the achieved change of the corrected cost (×1.5, at most
 //! 10×/iteration; ×¼ when none; held while the point is infeasible, where
 //! trials are chosen for feasibility); the merit
@@ -39,7 +39,7 @@
 //! corrected cost changed by less than 1e-7 of itself (scaled, at least
 //! 1e-7) over three iterations (a refused step counts only once Δφ_d itself
 //! is below that) with the optimality within ten tolerances relative to
-//! the cost gradient (×‖g‖∞ when that exceeds 1, as PGM.md measures the
+//! the cost gradient (×‖g‖∞ when that exceeds 1, as docs/pgm.md measures the
 //! projected gradient against |g|); the message says which. A first-order
 //! method crawls along a flat, curved valley: on VLS-alfa the cost is at
 //! the optimum to 1e-6 kg while the absolute optimality is still 4e-3 per
@@ -49,54 +49,66 @@
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 
-use super::sqp::{mask, on_bounds};
-use super::{Iteration, Nlp, Settings, Solution, Status, Tracker, dot, norm_inf};
+use super::dense::{dot, norm_inf};
+use super::driver::{Progress, Solver, State};
+use super::kkt::{kkt_multipliers, mask, on_bounds, optimality};
+use super::nlp::{Eval, Scaled};
+use super::{Settings, Status};
 
-/// Runs the projected-gradient method.
-pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Iteration)) -> Solution {
-    let (mut tr, mut xh, mut e) = match Tracker::start(nlp) {
-        Ok(s) => s,
-        Err(sol) => return sol,
-    };
-    let n = xh.len();
-    let targeting = nlp.objective().is_none();
-    let mut desired = 1e-3 * e.f.abs().max(1e-6);
-    let mut small_changes = 0;
-    let mut restarts = 0;
-    let mut last_step = 0.0;
-    let mut w_inv_sqrt = vec![1.0; n];
-    let mut last_gain = 0.0f64;
-    for k in 0..settings.max_iterations {
-        let (mut sens, mut g) =
-            match tr.derivatives(observer, k, &xh, &e, settings, last_step, None) {
-                Ok(d) => d,
-                Err(msg) => return tr.finish(Status::SimulationFailed, msg, k),
-            };
-        // The diagonal weight W (POST's variable weighting): |diag ∇²L| from one
-        // finite-difference batch at the start, normalized to a geometric mean
-        // of 1. The method then runs in ũ = W^½ û, where W = I.
+/// PGM's state between iterations.
+pub(crate) struct Pgm {
+    settings: Settings,
+    /// The current point (scaled) and its evaluation.
+    x: Vec<f64>,
+    e: Eval,
+    /// The desired cost change Δφ_d.
+    desired: f64,
+    /// Restarts of the desired cost change after a stall while feasible.
+    restarts: usize,
+    last_step: f64,
+    /// W^-½ of the diagonal variable weight.
+    w_inv_sqrt: Vec<f64>,
+    /// The last positive change of the corrected cost.
+    last_gain: f64,
+}
+
+impl Pgm {
+    /// PGM from the scaled start `(x, e)`.
+    pub(crate) fn new(settings: &Settings, x: Vec<f64>, e: Eval) -> Pgm {
+        let n = x.len();
+        Pgm {
+            settings: settings.clone(),
+            desired: 1e-3 * e.f.abs().max(1e-6),
+            x,
+            e,
+            restarts: 0,
+            last_step: 0.0,
+            w_inv_sqrt: vec![1.0; n],
+            last_gain: 0.0,
+        }
+    }
+}
+
+impl Solver for Pgm {
+    fn iterate(&mut self, st: &mut State, k: usize) -> Progress {
+        let settings = &self.settings;
+        let (n, targeting) = (self.x.len(), st.targeting());
+        let (xh, e) = (self.x.clone(), self.e.clone());
+        let mut desired = self.desired;
+        let mut restarts = self.restarts;
+        let mut last_step = self.last_step;
+        let mut w_inv_sqrt = self.w_inv_sqrt.clone();
+        let mut last_gain = self.last_gain;
+        let (mut sens, mut g) = match st.derivatives(k, &xh, &e, settings, last_step, None) {
+            Ok(d) => d,
+            Err(msg) => return Progress::stop(Status::SimulationFailed, msg, k),
+        };
         if k == 0
             && !targeting
             && n <= settings.fd_hessian_max_variables
-            && let Ok((_, hf, hc)) = super::fd::hessians(&tr.sc, &xh, &e, 1e-3)
+            && let Some(w) = variable_weights(st, &xh, &e, &g, &sens.jac)
         {
-            tr.evaluations += n + n * (n + 1) / 2;
-            // Every inequality is a candidate (those the weights are for may
-            // become active only later), kept when its multiplier has the
-            // sign of an active one.
-            let candidates = vec![0.0; e.c.len()];
-            let (lam, _) = super::sqp::kkt_multipliers(&tr, &xh, &g, &sens.jac, &candidates);
-            let diag: Vec<f64> = (0..n)
-                .map(|j| {
-                    (hf[j][j] + lam.iter().zip(&hc).map(|(l, h)| l * h[j][j]).sum::<f64>()).abs()
-                })
-                .collect();
-            let top = diag.iter().fold(0.0f64, |a, v| a.max(*v));
-            if top > 0.0 && top.is_finite() {
-                let floored: Vec<f64> = diag.iter().map(|v| v.max(1e-6 * top)).collect();
-                let mean = (floored.iter().map(|v| v.ln()).sum::<f64>() / n as f64).exp();
-                w_inv_sqrt = floored.iter().map(|v| (mean / v).sqrt()).collect();
-            }
+            w_inv_sqrt = w;
         }
         // Convergence is measured as SQP measures it, in û; POST's cost-change
         // rule takes the optimality relative to the cost gradient (PGM.md).
@@ -104,78 +116,13 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         let kkt = if targeting {
             0.0
         } else {
-            super::sqp::optimality(&tr, &xh, &g, &sens.jac, &e.c)
+            optimality(&st.sc, &xh, &g, &sens.jac, &e.c)
         };
         for (j, w) in w_inv_sqrt.iter().enumerate() {
             g[j] *= w;
             sens.jac.iter_mut().for_each(|row| row[j] *= w);
         }
-        // Variables on a bound that the descent direction pushes against are
-        // held: they join the active set as bound rows, so the projection
-        // and the correction leave them where they are and the step stays
-        // on the linearized constraints (zeroing their components after
-        // the projection instead took the step off them, and the
-        // restoration and the desired cost change then fought each other:
-        // HS71, whose x0 ends on its bound, crawled).
-        let on_bound = |j: usize| on_bounds(&tr, &xh, j);
-        let mut held: Vec<bool> = (0..n)
-            .map(|j| {
-                let (lo, up) = on_bound(j);
-                lo || up
-            })
-            .collect();
-        let (active, p, lam, gp) = loop {
-            let jac_free: Vec<Vec<f64>> = sens.jac.iter().map(|row| mask(row, &held)).collect();
-            let g_free = mask(&g, &held);
-            // Active set with Rosen's rule.
-            let mut active: Vec<usize> = (0..e.c.len())
-                .filter(|&i| tr.sc.eq[i] || e.c[i] >= -1.0)
-                .collect();
-            let (mut p, mut lam) = project(&jac_free, &active, &g_free);
-            loop {
-                let drop = active
-                    .iter()
-                    .enumerate()
-                    // λ is the projection coefficient (−1 × the KKT multiplier):
-                    // λ > 0 means the cost improves by moving into the feasible side.
-                    .find(|(k, i)| !tr.sc.eq[**i] && e.c[**i] <= 0.0 && lam[*k] > 0.0)
-                    .map(|(k, _)| k);
-                match drop {
-                    Some(k) => {
-                        active.remove(k);
-                        (p, lam) = project(&jac_free, &active, &g_free);
-                    }
-                    None => break,
-                }
-            }
-            // g_p = g − Pᵀλ (zero on the held variables).
-            let mut gp = g_free;
-            for (r, l) in p.iter().zip(&lam) {
-                for (x, v) in gp.iter_mut().zip(r) {
-                    *x -= l * v;
-                }
-            }
-            // A held variable whose full component points inward is let go.
-            let inward: Vec<usize> = (0..n)
-                .filter(|&j| held[j])
-                .filter(|&j| {
-                    let full = g[j]
-                        - active
-                            .iter()
-                            .zip(&lam)
-                            .map(|(&i, l)| l * sens.jac[i][j])
-                            .sum::<f64>();
-                    let (lo, up) = on_bound(j);
-                    !((lo && full >= 0.0) || (up && full <= 0.0))
-                })
-                .collect();
-            if inward.is_empty() {
-                break (active, p, lam, gp);
-            }
-            for j in inward {
-                held[j] = false;
-            }
-        };
+        let (active, p, lam, gp) = projection(&st.sc, &xh, &e, &g, &sens.jac);
         let c_act: Vec<f64> = active.iter().map(|&i| e.c[i]).collect();
         let du_c = min_norm_correction(n, &p, &c_act);
         // The cost corrected to first order for the active constraints'
@@ -183,7 +130,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         // brought it onto them. Judged by it, cost bought with violation
         // within the tolerance is no gain (a limit cycle on curved
         // constraints otherwise: VLS-alfa's orbit).
-        let corrected = |t: &super::Eval| {
+        let corrected = |t: &Eval| {
             t.f - active
                 .iter()
                 .zip(&lam)
@@ -191,20 +138,20 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                 .sum::<f64>()
         };
         let f_corr = corrected(&e);
-        let viol = tr.sc.violation(&e.c);
+        let viol = st.sc.violation(&e.c);
         let opt = kkt;
-        tr.log(observer, k, &e, opt, last_step);
+        st.log(k, &e, opt, last_step);
         if viol <= 1.0 && (targeting || opt <= settings.optimality_tolerance) {
-            return tr.finish(
+            return Progress::stop(
                 Status::Converged,
                 "constraints met and projected gradient small",
                 k,
             );
         }
-        if small_changes >= 3 {
+        if st.stalled() {
             // POST's rule: the cost no longer changes over successive iterations.
             if viol <= 1.0 && opt <= 10.0 * settings.optimality_tolerance * g_scale {
-                return tr.finish(
+                return Progress::stop(
                     Status::Converged,
                     "constraints met and the cost change below tolerance for three iterations (POST's rule)",
                     k,
@@ -214,7 +161,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             // shrunk too far (zig-zag); start it over a few times first.
             if viol <= 1.0 && restarts < 5 {
                 restarts += 1;
-                small_changes = 0;
+                st.moving();
                 // From the last gain achieved: near the optimum the
                 // starting size would only be refused again.
                 desired = if last_gain > 0.0 {
@@ -228,7 +175,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                 } else {
                     "stalled: the cost no longer changes, optimality above ten tolerances"
                 };
-                return tr.finish(Status::LineSearchFailed, msg, k);
+                return Progress::stop(Status::LineSearchFailed, msg, k);
             }
         }
         let gp2 = dot(&gp, &gp);
@@ -242,7 +189,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         let du_c: Vec<f64> = du_c.iter().zip(&w_inv_sqrt).map(|(d, w)| d * w).collect();
         let du_o: Vec<f64> = du_o.iter().zip(&w_inv_sqrt).map(|(d, w)| d * w).collect();
         let cap = settings.max_step;
-        let (lower, upper) = (tr.sc.lower.clone(), tr.sc.upper.clone());
+        let (lower, upper) = (st.sc.lower.clone(), st.sc.upper.clone());
         // `from + d`, d scaled down to the cap (direction kept), within the bounds.
         let step_from = |from: &[f64], mut d: Vec<f64>| -> Vec<f64> {
             let dn = norm_inf(&d);
@@ -261,22 +208,20 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                 du_c.iter().zip(&du_o).map(|(a, b)| a + alpha * b).collect(),
             )
         };
-        let mut tried: Vec<(f64, Vec<f64>, super::Eval)> = Vec::new();
+        let mut tried: Vec<(f64, Vec<f64>, Eval)> = Vec::new();
         let alphas: &[f64] = if targeting {
             &[0.0]
         } else {
             &[0.0, 0.5, 1.0, 2.0]
         };
         // Flies the trial at α; a failed simulation is no trial.
-        let attempt = |a: f64, tr: &mut Tracker, tried: &mut Vec<(f64, Vec<f64>, super::Eval)>| {
+        let attempt = |a: f64, st: &mut State, tried: &mut Vec<(f64, Vec<f64>, Eval)>| {
             let xt = trial(a);
-            tr.evaluations += 1;
-            let Ok(et) = tr.sc.eval(&xt) else { return };
-            tr.offer(&xt, &et);
+            let Some(et) = st.trial(&xt) else { return };
             // Restoration: the optimization step leaves the constraint surface
             // at second order; one more correction with the same sensitivities
             // brings the trial back before it is judged.
-            if a > 0.0 && !active.is_empty() && tr.sc.violation(&et.c) > 0.1 {
+            if a > 0.0 && !active.is_empty() && st.sc.violation(&et.c) > 0.1 {
                 let c_t: Vec<f64> = active.iter().map(|&i| et.c[i]).collect();
                 let d: Vec<f64> = min_norm_correction(n, &p, &c_t)
                     .iter()
@@ -284,19 +229,17 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                     .map(|(dj, w)| dj * w)
                     .collect();
                 let xr = step_from(&xt, d);
-                tr.evaluations += 1;
-                if let Ok(er) = tr.sc.eval(&xr) {
-                    tr.offer(&xr, &er);
-                    if tr.sc.violation(&er.c) < tr.sc.violation(&et.c) {
-                        tried.push((a, xr, er));
-                        return;
-                    }
+                if let Some(er) = st.trial(&xr)
+                    && st.sc.violation(&er.c) < st.sc.violation(&et.c)
+                {
+                    tried.push((a, xr, er));
+                    return;
                 }
             }
             tried.push((a, xt, et));
         };
         for &a in alphas {
-            attempt(a, &mut tr, &mut tried);
+            attempt(a, st, &mut tried);
         }
         if !targeting && tried.len() == 4 {
             // Minimum of the quadratic through α = 0, 1, 2 in cost.
@@ -305,7 +248,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             if curv > 0.0 {
                 let a = (0.5 * (3.0 * f0 - 4.0 * f1 + f2) / curv).clamp(0.0, 4.0);
                 if ![0.0, 0.5, 1.0, 2.0].contains(&a) {
-                    attempt(a, &mut tr, &mut tried);
+                    attempt(a, st, &mut tried);
                 }
             }
         }
@@ -313,14 +256,14 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         // shorter scale than the desired change; backtrack along the step.
         if !targeting && tried.len() >= 2 {
             let f_corr = tried[0].2.f;
-            let v0 = tr.sc.violation(&tried[0].2.c).max(10.0);
-            let better = |t: &(f64, Vec<f64>, super::Eval), tr: &Tracker| {
-                t.0 > 0.0 && t.2.f < f_corr && tr.sc.violation(&t.2.c) <= v0
+            let v0 = st.sc.violation(&tried[0].2.c).max(10.0);
+            let better = |t: &(f64, Vec<f64>, Eval), st: &State| {
+                t.0 > 0.0 && t.2.f < f_corr && st.sc.violation(&t.2.c) <= v0
             };
-            if tried[0].0 == 0.0 && !tried.iter().any(|t| better(t, &tr)) {
+            if tried[0].0 == 0.0 && !tried.iter().any(|t| better(t, st)) {
                 for a in [0.1, 0.01, 0.001] {
-                    attempt(a, &mut tr, &mut tried);
-                    if tried.last().is_some_and(|t| better(t, &tr)) {
+                    attempt(a, st, &mut tried);
+                    if tried.last().is_some_and(|t| better(t, st)) {
                         break;
                     }
                 }
@@ -332,9 +275,7 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             let full = trial(0.0);
             for s in [0.5, 0.25, 0.125] {
                 let xt: Vec<f64> = xh.iter().zip(&full).map(|(x, f)| x + s * (f - x)).collect();
-                tr.evaluations += 1;
-                if let Ok(et) = tr.sc.eval(&xt) {
-                    tr.offer(&xt, &et);
+                if let Some(et) = st.trial(&xt) {
                     tried.insert(0, (0.0, xt, et));
                     break;
                 }
@@ -344,10 +285,10 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         let Some(v_corr) = tried
             .iter()
             .find(|t| t.0 == 0.0)
-            .map(|t| tr.sc.violation(&t.2.c))
+            .map(|t| st.sc.violation(&t.2.c))
         else {
             // Even a shortened correction could not be simulated.
-            return tr.finish(
+            return Progress::stop(
                 Status::LineSearchFailed,
                 "the correction step could not be simulated",
                 k + 1,
@@ -363,10 +304,10 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         let infeasible = viol > 1.0;
         let Some((alpha, xt, et)) = tried
             .into_iter()
-            .filter(|t| tr.sc.violation(&t.2.c) <= limit)
+            .filter(|t| st.sc.violation(&t.2.c) <= limit)
             .min_by(|a, b| {
                 if infeasible {
-                    let (va, vb) = (tr.sc.violation(&a.2.c), tr.sc.violation(&b.2.c));
+                    let (va, vb) = (st.sc.violation(&a.2.c), st.sc.violation(&b.2.c));
                     va.max(1.0)
                         .total_cmp(&vb.max(1.0))
                         .then(a.2.f.total_cmp(&b.2.f))
@@ -375,14 +316,14 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
                 }
             })
         else {
-            return tr.finish(
+            return Progress::stop(
                 Status::LineSearchFailed,
                 "no trial step was acceptable",
                 k + 1,
             );
         };
         if !targeting && viol <= 1.0 && v_corr > viol.max(1.0) && alpha == 0.0 && e.f <= et.f {
-            small_changes += 1;
+            st.stalled_once_more();
         }
         let change = f_corr - corrected(&et);
         // A step refused (the correction alone kept) is no evidence of
@@ -390,9 +331,9 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
         // tolerance: it only says that the step was too long.
         let cost_tol = 1e-7 * e.f.abs().max(1.0);
         if !targeting && change.abs() < cost_tol && (alpha > 0.0 || desired <= cost_tol) {
-            small_changes += 1;
+            st.stalled_once_more();
         } else {
-            small_changes = 0;
+            st.moving();
         }
         if change > 0.0 {
             last_gain = change;
@@ -407,19 +348,133 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             }
             .max(1e-12);
         }
-        if targeting && viol > 1.0 && tr.sc.violation(&et.c) >= viol {
-            return tr.finish(
+        if targeting && viol > 1.0 && st.sc.violation(&et.c) >= viol {
+            return Progress::stop(
                 Status::Infeasible,
                 "the correction step no longer reduces the violation",
                 k + 1,
             );
         }
         last_step = norm_inf(&xt.iter().zip(&xh).map(|(a, b)| a - b).collect::<Vec<_>>());
-        xh = xt;
-        e = et;
+        self.x = xt;
+        self.e = et;
+        self.desired = desired;
+        self.restarts = restarts;
+        self.last_step = last_step;
+        self.w_inv_sqrt = w_inv_sqrt;
+        self.last_gain = last_gain;
+        Progress::Continue
     }
-    let k = settings.max_iterations;
-    tr.finish(Status::MaxIterations, "iteration limit reached", k)
+}
+
+/// The diagonal weight W (POST's variable weighting) as W^-½: |diag ∇²L|
+/// from one finite-difference batch at the start, normalized to a geometric
+/// mean of 1. The method then runs in ũ = W^½ û, where W = I. None when the
+/// batch fails or gives no curvature.
+fn variable_weights(
+    st: &mut State,
+    xh: &[f64],
+    e: &Eval,
+    g: &[f64],
+    jac: &[Vec<f64>],
+) -> Option<Vec<f64>> {
+    let n = xh.len();
+    let (_, hf, hc) = super::fd::hessians(&st.sc, xh, e, 1e-3).ok()?;
+    st.evaluations += n + n * (n + 1) / 2;
+    // Every inequality is a candidate (those the weights are for may
+    // become active only later), kept when its multiplier has the
+    // sign of an active one.
+    let candidates = vec![0.0; e.c.len()];
+    let (lam, _) = kkt_multipliers(&st.sc, xh, g, jac, &candidates);
+    let diag: Vec<f64> = (0..n)
+        .map(|j| (hf[j][j] + lam.iter().zip(&hc).map(|(l, h)| l * h[j][j]).sum::<f64>()).abs())
+        .collect();
+    let top = diag.iter().fold(0.0f64, |a, v| a.max(*v));
+    if !(top > 0.0 && top.is_finite()) {
+        return None;
+    }
+    let floored: Vec<f64> = diag.iter().map(|v| v.max(1e-6 * top)).collect();
+    let mean = (floored.iter().map(|v| v.ln()).sum::<f64>() / n as f64).exp();
+    Some(floored.iter().map(|v| (mean / v).sqrt()).collect())
+}
+
+/// The active set by Rosen's rule, its rows P, the projection
+/// coefficients λ = (PPᵀ)⁻¹P g and the projected gradient g_p, with the
+/// variables held on a bound masked out of all of them (weighted
+/// derivatives `g`, `jac`).
+fn projection(
+    sc: &Scaled,
+    xh: &[f64],
+    e: &Eval,
+    g: &[f64],
+    jac: &[Vec<f64>],
+) -> (Vec<usize>, Vec<Vec<f64>>, Vec<f64>, Vec<f64>) {
+    // Variables on a bound that the descent direction pushes against are
+    // held: they join the active set as bound rows, so the projection
+    // and the correction leave them where they are and the step stays
+    // on the linearized constraints (zeroing their components after
+    // the projection instead took the step off them, and the
+    // restoration and the desired cost change then fought each other:
+    // HS71, whose x0 ends on its bound, crawled).
+    let on_bound = |j: usize| on_bounds(sc, xh, j);
+    let mut held: Vec<bool> = (0..xh.len())
+        .map(|j| {
+            let (lo, up) = on_bound(j);
+            lo || up
+        })
+        .collect();
+    loop {
+        let jac_free: Vec<Vec<f64>> = jac.iter().map(|row| mask(row, &held)).collect();
+        let g_free = mask(g, &held);
+        // Active set with Rosen's rule.
+        let mut active: Vec<usize> = (0..e.c.len())
+            .filter(|&i| sc.eq[i] || e.c[i] >= -1.0)
+            .collect();
+        let (mut p, mut lam) = project(&jac_free, &active, &g_free);
+        loop {
+            let drop = active
+                .iter()
+                .enumerate()
+                // λ is the projection coefficient (−1 × the KKT multiplier):
+                // λ > 0 means the cost improves by moving into the feasible side.
+                .find(|(k, i)| !sc.eq[**i] && e.c[**i] <= 0.0 && lam[*k] > 0.0)
+                .map(|(k, _)| k);
+            match drop {
+                Some(k) => {
+                    active.remove(k);
+                    (p, lam) = project(&jac_free, &active, &g_free);
+                }
+                None => break,
+            }
+        }
+        // g_p = g − Pᵀλ (zero on the held variables).
+        let mut gp = g_free;
+        for (r, l) in p.iter().zip(&lam) {
+            for (x, v) in gp.iter_mut().zip(r) {
+                *x -= l * v;
+            }
+        }
+        // A held variable whose full component points inward is let go.
+        let inward: Vec<usize> = (0..xh.len())
+            .filter(|&j| held[j])
+            .filter(|&j| {
+                let full = g[j]
+                    - active
+                        .iter()
+                        .zip(&lam)
+                        .map(|(&i, l)| l * jac[i][j])
+                        .sum::<f64>();
+                let (lo, up) = on_bound(j);
+                !((lo && full >= 0.0) || (up && full <= 0.0))
+            })
+            .collect();
+        if inward.is_empty() {
+            return (active, p, lam, gp);
+        }
+        for j in inward {
+            held[j] = false;
+        }
+    }
 }
 
 /// Active rows P and multipliers λ = (PPᵀ)⁻¹P g.
