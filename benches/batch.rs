@@ -3,19 +3,18 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use post_opt::batch::{Batch, BatchOptions, Cases};
-use post_opt::problem::build::parse_toml;
+use post_opt::nlp::Source;
 
 fn bench(c: &mut Criterion) {
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/shuttle_ascent.toml");
-    let text = std::fs::read_to_string(&path).expect("problem file");
-    let (_, file) = parse_toml("shuttle_ascent.toml", &text).expect("parse");
+    let src = Source::read(&path).expect("problem file");
     let cases = Cases::from_sweeps(&[
         "launch.azimuth_deg=80:100:4".into(),
         "optimize.constraint.altitude_m.target=85000:110000:2".into(),
     ])
     .expect("sweeps");
-    let batch = Batch::new("shuttle_ascent.toml", &text, &file, cases, None, false).expect("batch");
+    let batch = Batch::new(&src, cases, None, false).expect("batch");
     let out =
         std::env::temp_dir().join(format!("post-opt-bench-batch-{}.jsonl", std::process::id()));
     let mut group = c.benchmark_group("batch_8_shuttle_cases");

@@ -388,3 +388,51 @@ fn the_azimuth_altitude_sweep_converges_everywhere() {
     ok(&batch(&args, &one));
     assert_eq!(cases(&one), b);
 }
+
+#[test]
+fn lines_to_stdout_come_in_case_order_and_a_csv_is_still_written() {
+    // Cases of unequal cost on two threads finish out of order; stdout
+    // gets them in case order all the same, and --csv lists them all.
+    let csv = tmp("stdout.csv");
+    let o = post_opt()
+        .arg("batch")
+        .arg(common::repo("docs/example.toml"))
+        .args([
+            "--sweep",
+            "launch.azimuth_deg=40:140:6",
+            "--jobs",
+            "2",
+            "--quiet",
+            "--csv",
+        ])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    ok(&o);
+    let order: Vec<u64> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<Value>(l).unwrap()["case"]
+                .as_u64()
+                .unwrap()
+        })
+        .collect();
+    assert_eq!(order, [0, 1, 2, 3, 4, 5]);
+    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count(), 7);
+}
+
+#[test]
+fn an_invalid_case_is_written_with_the_status_the_guide_names() {
+    let p = tmp("invalid.csv");
+    std::fs::write(&p, "phase.liftoff.step_s\n-1\n").unwrap();
+    let out = tmp("invalid.jsonl");
+    let o = batch(&["--cases", p.to_str().unwrap()], &out);
+    assert_eq!(o.status.code(), Some(5));
+    let c = cases(&out);
+    assert_eq!(c[&0]["status"], "input_error");
+    let guide = std::fs::read_to_string(common::repo("docs/guide.md")).unwrap();
+    assert!(
+        guide.contains("`input_error`"),
+        "the guide names the status"
+    );
+}

@@ -135,3 +135,18 @@ fn stacks_name_a_vehicle_that_exists_and_never_carry_themselves() {
     });
     assert!(e.contains("vehicle[0].payload_mass_kg"), "{e}");
 }
+
+#[test]
+fn a_message_with_no_place_or_key_to_give_leaves_them_out() {
+    // No line for the whole file, no key for the root: neither "?" nor an
+    // empty key, as `FILE:?: : needs at least one [[phase]]` once read.
+    let text = "phase = []\n[launch]\nlatitude_deg = 0\nlongitude_deg = 0\nazimuth_deg = 0\n\
+                [[vehicle]]\nname = \"a\"\nstructure_mass_kg = 1\npropellant_mass_kg = 0\n";
+    let e = parse_toml("f.toml", text).unwrap_err().to_string();
+    assert_eq!(e, "f.toml: needs at least one [[phase]]");
+    // A sweep is an argument, not a file: no line either.
+    let e = post_opt::batch::Cases::from_sweeps(&["launch.azimuth_deg=80:100".into()])
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("--sweep: launch.azimuth_deg=80:100: "), "{e}");
+}

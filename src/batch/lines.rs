@@ -1,86 +1,49 @@
-//! The batch output: one JSON object per line and case. Reading it back
-//! (for `--resume` and `merge`), detecting a torn last line, merging shards,
-//! and the same results as a CSV table.
+//! The batch output: one JSON object per line and case (a
+//! [`CaseRecord`]). Reading it back (for `--resume` and `merge`), detecting
+//! a torn last line, merging shards, and the same results as a CSV table.
 
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
 
-use serde_json::Value;
-
 use crate::problem::error::{InputError, Location};
+use crate::report::json_number;
+use crate::report::record::{CaseRecord, ResultStatus};
 
-/// One case's result line, parsed.
+/// One case's result line: as written, and parsed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CaseLine {
-    /// Case number (0-based, in the order of the cases).
-    pub case: usize,
-    /// Fingerprint of the batch the line belongs to.
-    pub batch: String,
-    /// Number of cases in the whole batch.
-    pub total_cases: usize,
-    /// Solve status (`converged`, `max_iterations`, `invalid_case`, ...).
-    pub status: String,
+    /// The line parsed.
+    pub record: CaseRecord,
     /// The line as written (no newline).
     pub text: String,
-    /// The line parsed.
-    pub value: Value,
 }
 
 impl CaseLine {
+    /// The line of a record.
+    pub fn of(record: CaseRecord) -> CaseLine {
+        // A record of numbers and strings always serializes.
+        let text = serde_json::to_string(&record).unwrap_or_default();
+        CaseLine { record, text }
+    }
+
     /// Parses one output line.
     pub fn parse(text: &str) -> Result<CaseLine, String> {
-        let value: Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
-        let field = |k: &str| value.get(k).ok_or_else(|| format!("no '{k}'"));
-        let uint = |k: &str| {
-            field(k)?
-                .as_u64()
-                .map(|v| v as usize)
-                .ok_or_else(|| format!("'{k}' is not a whole number"))
-        };
-        let string = |k: &str| {
-            field(k)?
-                .as_str()
-                .map(str::to_string)
-                .ok_or_else(|| format!("'{k}' is not a string"))
-        };
+        let record: CaseRecord = serde_json::from_str(text).map_err(|e| e.to_string())?;
         Ok(CaseLine {
-            case: uint("case")?,
-            batch: string("batch")?,
-            total_cases: uint("total_cases")?,
-            status: string("status")?,
+            record,
             text: text.to_string(),
-            value,
         })
     }
 
-    /// The case's input values by column.
-    pub fn inputs(&self) -> BTreeMap<String, f64> {
-        self.value
-            .get("inputs")
-            .and_then(Value::as_object)
-            .map(|m| {
-                m.iter()
-                    .filter_map(|(k, v)| v.as_f64().map(|v| (k.clone(), v)))
-                    .collect()
-            })
-            .unwrap_or_default()
+    /// The case number.
+    pub fn case(&self) -> usize {
+        self.record.case
     }
 
-    /// Variables (name, value): the solution when the case converged, else
-    /// the point it started from. What a warm-started neighbour starts from.
-    pub fn start_for_neighbours(&self) -> Option<Vec<f64>> {
-        let key = if self.status == "converged" {
-            "final"
-        } else {
-            "initial"
-        };
-        self.value
-            .get("variables")?
-            .as_array()?
-            .iter()
-            .map(|v| v.get(key).and_then(Value::as_f64))
-            .collect()
+    /// Whether the case converged.
+    pub fn converged(&self) -> bool {
+        self.record.result.status == ResultStatus::Converged
     }
 }
 
@@ -172,29 +135,29 @@ pub fn merge(inputs: &[&Path], out: &Path) -> Result<usize, InputError> {
         }
         for line in lines {
             match &batch {
-                None => batch = Some((line.batch.clone(), line.total_cases, path)),
+                None => batch = Some((line.record.batch.clone(), line.record.total_cases, path)),
                 Some((id, total, first)) => {
-                    if *id != line.batch || *total != line.total_cases {
+                    if *id != line.record.batch || *total != line.record.total_cases {
                         return Err(bad(
                             path,
                             format!(
                                 "case {} is of another batch than {} (batch {} of {} cases, not {id} of {total})",
-                                line.case,
+                                line.case(),
                                 first.display(),
-                                line.batch,
-                                line.total_cases
+                                line.record.batch,
+                                line.record.total_cases
                             ),
                         ));
                     }
                 }
             }
-            if let Some((_, other)) = by_case.get(&line.case) {
+            if let Some((_, other)) = by_case.get(&line.case()) {
                 return Err(bad(
                     path,
-                    format!("case {} is also in {}", line.case, other.display()),
+                    format!("case {} is also in {}", line.case(), other.display()),
                 ));
             }
-            by_case.insert(line.case, (line, path));
+            by_case.insert(line.case(), (line, path));
         }
     }
     let Some((_, total, _)) = batch else {
@@ -254,69 +217,86 @@ pub fn write_csv_table(lines: &[&CaseLine], out: &Path) -> Result<(), InputError
         path: out.display().to_string(),
         message,
     };
-    let keys = |l: &CaseLine, k: &str| -> Vec<String> {
-        match l.value.get(k) {
-            Some(Value::Object(m)) => m.keys().cloned().collect(),
-            Some(Value::Array(a)) => a
-                .iter()
-                .filter_map(|v| v.get("name").and_then(Value::as_str).map(str::to_string))
-                .collect(),
-            _ => Vec::new(),
-        }
-    };
-    let first = lines.first();
-    let inputs = first.map(|l| keys(l, "inputs")).unwrap_or_default();
-    let variables = first.map(|l| keys(l, "variables")).unwrap_or_default();
-    let finals = lines
-        .iter()
-        .find(|l| l.value.get("final").is_some_and(Value::is_object))
-        .map(|l| keys(l, "final"))
+    let first = lines.first().map(|l| &l.record);
+    let inputs: Vec<String> = first
+        .map(|r| r.inputs.0.iter().map(|(k, _)| k.clone()).collect())
         .unwrap_or_default();
-    let scalars = [
-        "status",
-        "objective",
-        "iterations",
-        "simulations",
-        "max_constraint_violation",
-        "warm_start_from",
-    ];
+    let variables: Vec<String> = lines
+        .iter()
+        .find(|l| !l.record.result.variables.is_empty())
+        .map(|l| {
+            l.record
+                .result
+                .variables
+                .iter()
+                .map(|v| v.name.clone())
+                .collect()
+        })
+        .unwrap_or_default();
+    let finals: Vec<String> = lines
+        .iter()
+        .find_map(|l| l.record.result.final_state.as_ref())
+        .map(|m| m.keys().cloned().collect())
+        .unwrap_or_default();
     let mut w = csv::Writer::from_path(out).map_err(|e| err(e.to_string()))?;
     let mut header = vec!["case".to_string()];
     header.extend(inputs.iter().cloned());
-    header.extend(scalars.iter().map(|s| s.to_string()));
+    header.extend(
+        [
+            "status",
+            "objective",
+            "iterations",
+            "simulations",
+            "max_constraint_violation",
+            "warm_start_from",
+        ]
+        .map(String::from),
+    );
     header.extend(variables.iter().cloned());
     header.extend(finals.iter().map(|k| format!("final.{k}")));
     header.push("wall_time_s".into());
     w.write_record(&header).map_err(|e| err(e.to_string()))?;
-    let cell = |v: Option<&Value>| match v {
-        None | Some(Value::Null) => String::new(),
-        Some(Value::String(s)) => s.clone(),
-        Some(v) => v.to_string(),
+    // Numbers as JSON writes them; nothing for a missing or non-finite one.
+    let number = |x: Option<f64>| {
+        x.map(json_number).map_or(String::new(), |v| {
+            if v.is_null() {
+                String::new()
+            } else {
+                v.to_string()
+            }
+        })
     };
     for l in lines {
-        let mut row = vec![l.case.to_string()];
-        row.extend(
-            inputs
-                .iter()
-                .map(|k| cell(l.value.get("inputs").and_then(|m| m.get(k)))),
-        );
-        row.extend(scalars.iter().map(|k| cell(l.value.get(*k))));
-        let vars = l.value.get("variables").and_then(Value::as_array);
+        let (c, r) = (&l.record, &l.record.result);
+        let mut row = vec![c.case.to_string()];
+        row.extend(inputs.iter().map(|k| number(c.inputs.get(k))));
+        row.push(r.status.name().to_string());
+        row.push(number(r.objective));
+        row.push(r.iterations.to_string());
+        row.push(r.simulations.to_string());
+        row.push(number(Some(r.max_constraint_violation)));
+        row.push(c.warm_start_from.map_or(String::new(), |w| w.to_string()));
         row.extend(variables.iter().map(|name| {
-            cell(
-                vars.and_then(|a| {
-                    a.iter()
-                        .find(|v| v.get("name").and_then(Value::as_str) == Some(name))
-                })
-                .and_then(|v| v.get("final")),
+            number(
+                r.variables
+                    .iter()
+                    .find(|v| &v.name == name)
+                    .map(|v| v.final_value),
             )
         }));
-        row.extend(
-            finals
-                .iter()
-                .map(|k| cell(l.value.get("final").and_then(|m| m.get(k)))),
-        );
-        row.push(cell(l.value.get("wall_time_s")));
+        row.extend(finals.iter().map(|k| {
+            r.final_state
+                .as_ref()
+                .and_then(|m| m.get(k))
+                .map_or(String::new(), |v| {
+                    if v.is_null() {
+                        String::new()
+                    } else {
+                        v.to_string()
+                    }
+                })
+        }));
+        row.push(number(Some(r.wall_time_s)));
         w.write_record(&row).map_err(|e| err(e.to_string()))?;
     }
     w.flush().map_err(|e| err(e.to_string()))
@@ -327,9 +307,16 @@ mod tests {
     use super::*;
 
     fn line(case: usize) -> String {
-        format!(
-            r#"{{"batch":"b1","case":{case},"total_cases":3,"status":"converged","inputs":{{"a":{case}}}}}"#
-        )
+        let result = crate::report::record::SolveRecord::input_error("row".into(), 0.0);
+        CaseLine::of(CaseRecord {
+            batch: "b1".into(),
+            case,
+            total_cases: 3,
+            inputs: crate::report::record::Inputs(vec![("a".into(), case as f64)]),
+            warm_start_from: None,
+            result,
+        })
+        .text
     }
 
     #[test]
@@ -340,7 +327,7 @@ mod tests {
         let good = format!("{}\n{}\n", line(0), line(2));
         std::fs::write(&p, format!("{good}{}", &line(1)[..20])).unwrap();
         let (lines, valid) = read_lines(&p).unwrap();
-        assert_eq!(lines.iter().map(|l| l.case).collect::<Vec<_>>(), [0, 2]);
+        assert_eq!(lines.iter().map(|l| l.case()).collect::<Vec<_>>(), [0, 2]);
         assert_eq!(valid, good.len());
         // complete JSON but no newline: also torn (the write may have stopped there)
         std::fs::write(&p, format!("{good}{}", line(1))).unwrap();

@@ -2,40 +2,23 @@
 //! inside them, the finite-difference simulations (one pool, so nothing is
 //! oversubscribed). With warm starts the cases form a tree fixed in advance
 //! (each starts from its nearest earlier case), so the results are the same
-//! for any number of threads.
+//! for any number of threads. Lines come out in case order on stdout; a
+//! file gets each line as its case finishes (what `--resume` keeps) and is
+//! rewritten in case order at the end.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::Instant;
 
-use serde_json::{Map, Value, json};
-
 use super::cases::{Cases, Shard};
 use super::lines::{CaseLine, read_lines, write_csv_table, write_sorted};
-use crate::nlp::{SimNlp, set_path};
-use crate::optim::{self, Method, Nlp};
+use crate::nlp::{SimNlp, Source, set_path};
+use crate::optim::{self, Method};
 use crate::problem::error::{InputError, Location};
 use crate::problem::file::ProblemFile;
-use crate::state::Var;
-
-/// Final-state values every result line carries (besides the objective and
-/// constrained variables).
-const FINAL_KEYS: [Var; 12] = [
-    Var::Time,
-    Var::Altitude,
-    Var::VelocityInertialNorm,
-    Var::FlightPathInertial,
-    Var::Mass,
-    Var::PropellantMass,
-    Var::Latitude,
-    Var::Longitude,
-    Var::Downrange,
-    Var::Inclination,
-    Var::ApogeeAltitude,
-    Var::PerigeeAltitude,
-];
+use crate::report::record::{CaseRecord, FinalState, Inputs, SolveRecord};
 
 /// A problem file and its cases.
 #[derive(Clone, Debug)]
@@ -91,22 +74,16 @@ fn fnv(hash: &mut u64, bytes: &[u8]) {
     }
 }
 
-fn num(x: f64) -> Value {
-    serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number)
-}
-
 impl Batch {
     /// Checks the problem (it needs `[optimize]`) and that every column names
-    /// a problem path. `text` is the problem file's text (for its fingerprint).
+    /// a problem path. The fingerprint covers the problem file's text.
     pub fn new(
-        name: &str,
-        text: &str,
-        base: &ProblemFile,
+        src: &Source,
         cases: Cases,
         method: Option<Method>,
         warm_start: bool,
     ) -> Result<Batch, InputError> {
-        SimNlp::new(name, text, base)?;
+        SimNlp::from_source(src)?;
         if cases.is_empty() {
             return Err(InputError::Missing {
                 path: cases.source.clone(),
@@ -114,7 +91,7 @@ impl Batch {
             });
         }
         for (j, col) in cases.columns.iter().enumerate() {
-            let mut probe = base.clone();
+            let mut probe = src.file.clone();
             set_path(&mut probe, col, cases.rows[0][j]).map_err(|m| InputError::Invalid {
                 path: cases.source.clone(),
                 at: Location {
@@ -126,7 +103,7 @@ impl Batch {
             })?;
         }
         let mut h = 0xcbf2_9ce4_8422_2325u64;
-        fnv(&mut h, text.as_bytes());
+        fnv(&mut h, src.text.as_bytes());
         for c in &cases.columns {
             fnv(&mut h, c.as_bytes());
             fnv(&mut h, &[0]);
@@ -139,8 +116,8 @@ impl Batch {
         fnv(&mut h, method.map_or("file", |m| m.name()).as_bytes());
         fnv(&mut h, &[u8::from(warm_start)]);
         Ok(Batch {
-            name: name.to_string(),
-            base: base.clone(),
+            name: src.name.clone(),
+            base: src.file.clone(),
             id: format!("{h:016x}"),
             cases,
             method,
@@ -162,52 +139,42 @@ impl Batch {
     ) -> CaseLine {
         let clock = Instant::now();
         let row = &self.cases.rows[i];
-        let mut inputs = Map::new();
-        for (c, v) in self.cases.columns.iter().zip(row) {
-            inputs.insert(c.clone(), num(*v));
-        }
-        let mut line = Map::new();
-        line.insert("batch".into(), json!(self.id));
-        line.insert("case".into(), json!(i));
-        line.insert("total_cases".into(), json!(self.cases.len()));
-        line.insert("inputs".into(), Value::Object(inputs));
-        line.insert(
-            "warm_start_from".into(),
-            warm_from.map_or(Value::Null, |p| json!(p)),
-        );
-        let result = self.solve_row(row, start);
-        match result {
-            Ok(fields) => line.extend(fields),
-            Err(message) => {
-                line.insert("status".into(), json!("input_error"));
-                line.insert("message".into(), json!(message));
-                line.insert("objective".into(), Value::Null);
-                line.insert("iterations".into(), json!(0));
-                line.insert("simulations".into(), json!(0));
-                line.insert("max_constraint_violation".into(), Value::Null);
-                line.insert("variables".into(), json!([]));
-                line.insert("constraints".into(), json!([]));
-                line.insert("final".into(), Value::Null);
-            }
-        }
-        line.insert("wall_time_s".into(), num(clock.elapsed().as_secs_f64()));
-        let value = Value::Object(line);
-        let text = value.to_string();
-        CaseLine {
-            case: i,
+        let result = self
+            .solve_row(row, start, &clock)
+            .unwrap_or_else(|message| {
+                SolveRecord::input_error(message, clock.elapsed().as_secs_f64())
+            });
+        CaseLine::of(CaseRecord {
             batch: self.id.clone(),
+            case: i,
             total_cases: self.cases.len(),
-            status: value["status"].as_str().unwrap_or("").to_string(),
-            text,
-            value,
-        }
+            inputs: Inputs(
+                self.cases
+                    .columns
+                    .iter()
+                    .cloned()
+                    .zip(row.iter().copied())
+                    .collect(),
+            ),
+            warm_start_from: warm_from,
+            result,
+        })
     }
 
-    fn solve_row(&self, row: &[f64], start: Option<&[f64]>) -> Result<Map<String, Value>, String> {
+    /// The record of one row, or why the row makes no valid problem.
+    fn solve_row(
+        &self,
+        row: &[f64],
+        start: Option<&[f64]>,
+        clock: &Instant,
+    ) -> Result<SolveRecord, String> {
         let mut file = self.base.clone();
         for (c, v) in self.cases.columns.iter().zip(row) {
             set_path(&mut file, c, *v).map_err(|m| format!("{c} = {v}: {m}"))?;
         }
+        // A row whose values make no valid problem is an input error, not a
+        // start that cannot be flown.
+        crate::problem::build::build(&self.name, "", &file).map_err(|e| e.to_string())?;
         let mut nlp = SimNlp::new(&self.name, "", &file).map_err(|e| e.to_string())?;
         if let Some(x) = start {
             nlp.start_from(x);
@@ -217,54 +184,16 @@ impl Batch {
             settings.method = m;
         }
         let sol = optim::solve(&nlp, &settings, &mut |_| {});
-        let run = nlp.run_at(&sol.x, false).ok();
-        let outputs = run.as_ref().and_then(|r| nlp.outputs(r).ok());
-        let targets = nlp.constraint_targets();
-        let mut m = Map::new();
-        m.insert("status".into(), json!(sol.status.name()));
-        m.insert("message".into(), json!(sol.message));
-        m.insert("method".into(), json!(settings.method.name()));
-        m.insert(
-            "objective".into(),
-            if nlp.objective().is_some() {
-                num(sol.objective)
-            } else {
-                Value::Null
-            },
-        );
-        m.insert("iterations".into(), json!(sol.iterations));
-        m.insert("simulations".into(), json!(sol.evaluations));
-        m.insert("max_constraint_violation".into(), num(sol.max_violation));
-        m.insert(
-            "variables".into(),
-            nlp.variables()
-                .iter()
-                .zip(&sol.x)
-                .map(|(v, x)| json!({"name": v.name, "initial": num(v.initial), "final": num(*x)}))
-                .collect(),
-        );
-        m.insert(
-            "constraints".into(),
-            nlp.constraints()
-                .iter()
-                .enumerate()
-                .map(|(k, c)| {
-                    json!({"name": c.name, "target": num(targets[k]),
-                           "value": outputs.as_ref().map_or(Value::Null, |o| num(o.1[k]))})
-                })
-                .collect(),
-        );
-        let final_state = run.as_ref().and_then(|r| r.final_state()).map(|s| {
-            FINAL_KEYS
-                .iter()
-                .map(|v| (v.key().to_string(), num(s.display(*v))))
-                .collect::<Map<_, _>>()
-        });
-        m.insert(
-            "final".into(),
-            final_state.map_or(Value::Null, Value::Object),
-        );
-        Ok(m)
+        let flown = nlp.fly(&sol.x, false);
+        Ok(SolveRecord::new(
+            &nlp,
+            &sol,
+            settings.method,
+            &flown,
+            FinalState::Summary,
+            false,
+            clock.elapsed().as_secs_f64(),
+        ))
     }
 
     /// Solves the selected cases, streaming one line per case to `opts.out`
@@ -323,13 +252,24 @@ impl Batch {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
             .progress_chars("=> "),
         );
-        let converged_before = done.values().filter(|l| l.status == "converged").count();
+        let converged_before = done.values().filter(|l| l.converged()).count();
+        // Lines to stdout come out in case order as soon as the cases before
+        // them are done; a file gets them as they finish (for --resume) and
+        // is rewritten in case order at the end.
+        let in_order = opts.out.is_none().then(|| InOrder {
+            position: selected.iter().enumerate().map(|(k, &i)| (i, k)).collect(),
+            next: 0,
+            waiting: BTreeMap::new(),
+        });
         let state = Mutex::new(Shared {
             sink,
             error: None,
             converged: converged_before,
             failed: done.len() - converged_before,
             iterations: 0,
+            in_order,
+            kept: Vec::new(),
+            keep: opts.out.is_none() && opts.csv.is_some(),
         });
         progress.set_position(done.len() as u64);
         progress.set_message(format!(
@@ -371,9 +311,9 @@ impl Batch {
         drop(shared.sink);
         let mut lines: Vec<CaseLine> = match &opts.out {
             Some(p) => read_lines(p)?.0,
-            None => Vec::new(),
+            None => shared.kept,
         };
-        lines.sort_by_key(|l| l.case);
+        lines.sort_by_key(|l| l.case());
         let refs: Vec<&CaseLine> = lines.iter().collect();
         if let Some(p) = &opts.out {
             write_sorted(&refs, p)?;
@@ -421,19 +361,19 @@ impl Batch {
                 path: name.clone(),
                 message,
             };
-            if l.batch != self.id {
+            let case = l.case();
+            if l.record.batch != self.id {
                 return Err(wrong(format!(
-                    "case {} was written by another batch (a different problem file, cases, method or warm start): not resumable",
-                    l.case
+                    "case {case} was written by another batch (a different problem file, cases, method or warm start): not resumable"
                 )));
             }
-            if !selected.contains(&l.case) {
-                return Err(wrong(format!("case {} is not in this shard", l.case)));
+            if !selected.contains(&case) {
+                return Err(wrong(format!("case {case} is not in this shard")));
             }
-            if done.contains_key(&l.case) {
-                return Err(wrong(format!("case {} is there twice", l.case)));
+            if done.contains_key(&case) {
+                return Err(wrong(format!("case {case} is there twice")));
             }
-            done.insert(l.case, l);
+            done.insert(case, l);
         }
         if (valid as u64) < size {
             let f = std::fs::OpenOptions::new()
@@ -458,6 +398,50 @@ struct Shared {
     converged: usize,
     failed: usize,
     iterations: usize,
+    /// Lines held back until the cases before them are written (stdout).
+    in_order: Option<InOrder>,
+    /// The lines written to stdout, kept for the CSV table.
+    kept: Vec<CaseLine>,
+    keep: bool,
+}
+
+/// Case order for a stream that cannot be rewritten at the end.
+struct InOrder {
+    /// Case → its place among the selected cases.
+    position: HashMap<usize, usize>,
+    /// The place of the next line to write.
+    next: usize,
+    /// Finished lines by place, waiting for the ones before them.
+    waiting: BTreeMap<usize, String>,
+}
+
+impl Shared {
+    /// Writes `text` as a line, now or (in case order) once its turn comes.
+    fn write(&mut self, case: usize, text: &str) {
+        let ready: Vec<String> = match &mut self.in_order {
+            None => vec![text.to_string()],
+            Some(o) => {
+                let place = o.position.get(&case).copied().unwrap_or(o.next);
+                o.waiting.insert(place, text.to_string());
+                let mut ready = Vec::new();
+                while let Some(t) = o.waiting.remove(&o.next) {
+                    ready.push(t);
+                    o.next += 1;
+                }
+                ready
+            }
+        };
+        for t in ready {
+            if self.error.is_some() {
+                return;
+            }
+            let mut bytes = t.into_bytes();
+            bytes.push(b'\n');
+            if let Err(e) = self.sink.write_all(&bytes).and_then(|_| self.sink.flush()) {
+                self.error = Some(e);
+            }
+        }
+    }
 }
 
 struct Ctx<'a> {
@@ -493,16 +477,11 @@ impl<'a> Ctx<'a> {
             };
             // Neighbours start from this case's solution when it converged,
             // otherwise from where this case started.
-            let (next, next_from) = if line.status == "converged" {
-                (line.start_for_neighbours(), Some(i))
+            let next = line.record.start_for_neighbours();
+            let next_from = if line.converged() {
+                Some(i)
             } else {
-                (
-                    line.start_for_neighbours(),
-                    line.value
-                        .get("warm_start_from")
-                        .and_then(Value::as_u64)
-                        .map(|v| v as usize),
-                )
+                line.record.warm_start_from
             };
             for &c in &self.children[i] {
                 self.visit(s, c, next.clone(), next_from);
@@ -520,22 +499,15 @@ impl<'a> Ctx<'a> {
             .state
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
-        if line.status == "converged" {
+        if line.converged() {
             st.converged += 1;
         } else {
             st.failed += 1;
         }
-        st.iterations += line
-            .value
-            .get("iterations")
-            .and_then(Value::as_u64)
-            .unwrap_or(0) as usize;
-        if st.error.is_none() {
-            let mut bytes = line.text.clone().into_bytes();
-            bytes.push(b'\n');
-            if let Err(e) = st.sink.write_all(&bytes).and_then(|_| st.sink.flush()) {
-                st.error = Some(e);
-            }
+        st.iterations += line.record.result.iterations;
+        st.write(line.case(), &line.text);
+        if st.keep {
+            st.kept.push(line.clone());
         }
         self.progress.inc(1);
         self.progress.set_message(format!(

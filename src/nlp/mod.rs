@@ -2,9 +2,9 @@
 //! independent variables are numeric fields of the problem file addressed
 //! by problem paths ([`paths`]); the objective and the constraints are
 //! state variables at phase ends, or their extremes over a phase or the
-//! flight ([`outputs`]). Each evaluation puts x into the file (or patches a
+//! flight (`outputs`). Each evaluation puts x into the file (or patches a
 //! problem built once), builds the problem and flies it, reusing the phases
-//! it shares with a run kept from before ([`cache`]).
+//! it shares with a run kept from before (`cache`).
 //!
 //! Uses the problem schema and builder, the simulator, and from [`crate::optim`]
 //! only what an NLP is (the [`Nlp`] trait, its descriptions, the settings).
@@ -61,6 +61,19 @@ impl Source {
         let (_, file) = build::parse_toml(&name, &text)?;
         Ok(Source { name, text, file })
     }
+}
+
+/// What a point flies to: the run (its error when it cannot be flown) and
+/// each constraint's target and value read from it (None when they cannot
+/// be read, as from a flight that ended early).
+#[derive(Clone, Debug)]
+pub struct Flown {
+    /// The run.
+    pub run: Result<Run, EvalError>,
+    /// Each constraint's value, in the unit of its key.
+    pub values: Option<Vec<f64>>,
+    /// Each constraint's target or bound.
+    pub targets: Vec<f64>,
 }
 
 /// The simulator as a nonlinear program.
@@ -209,6 +222,22 @@ impl SimNlp {
     /// Target or bound of each constraint.
     pub fn constraint_targets(&self) -> Vec<f64> {
         self.cons.iter().map(|(_, f)| f.bound()).collect()
+    }
+
+    /// Flies `x` again (recording the trajectory when asked) and reads the
+    /// constraints from the run: what a report of the point shows.
+    pub fn fly(&self, x: &[f64], record: bool) -> Flown {
+        let run = self.run_at(x, record);
+        let values = run
+            .as_ref()
+            .ok()
+            .and_then(|r| self.outputs(r).ok())
+            .map(|o| o.1);
+        Flown {
+            run,
+            values,
+            targets: self.constraint_targets(),
+        }
     }
 }
 

@@ -7,10 +7,8 @@ pub mod figure;
 
 use std::path::{Path, PathBuf};
 
-use serde_json::Value;
-
-use crate::batch::CaseLine;
 use crate::optim::Iteration;
+use crate::report::record::{CaseRecord, ResultStatus};
 use crate::sim::Run;
 use crate::state::Var;
 pub use figure::{Figure, Format, Mark, Panel, Series, Style};
@@ -291,42 +289,17 @@ pub fn convergence_figure(
     })
 }
 
-/// A number in a batch line: an input path (`inputs.PATH` or `PATH`), a
-/// top-level count (`objective`, `iterations`, `simulations`,
-/// `max_constraint_violation`, `wall_time_s`), an end-state key (`final.KEY`
-/// or `KEY`), or a variable's final value (its path).
-pub fn batch_value(line: &Value, key: &str) -> Option<f64> {
-    let key_in = |obj: &str, k: &str| line.get(obj).and_then(|o| o.get(k)).and_then(Value::as_f64);
-    if let Some(k) = key.strip_prefix("inputs.") {
-        return key_in("inputs", k);
-    }
-    if let Some(k) = key.strip_prefix("final.") {
-        return key_in("final", k);
-    }
-    key_in("inputs", key)
-        .or_else(|| line.get(key).and_then(Value::as_f64))
-        .or_else(|| key_in("final", key))
-        .or_else(|| {
-            line.get("variables")?
-                .as_array()?
-                .iter()
-                .find(|v| v.get("name").and_then(Value::as_str) == Some(key))?
-                .get("final")?
-                .as_f64()
-        })
-}
-
 /// The input paths of the batch (from its first line that has them).
-fn batch_inputs(lines: &[CaseLine]) -> Vec<String> {
+fn batch_inputs(lines: &[CaseRecord]) -> Vec<String> {
     lines
         .iter()
-        .find_map(|l| l.value.get("inputs")?.as_object())
-        .map(|m| m.keys().cloned().collect())
+        .find(|l| !l.inputs.0.is_empty())
+        .map(|l| l.inputs.0.iter().map(|(k, _)| k.clone()).collect())
         .unwrap_or_default()
 }
 
 /// The keys a batch figure can use, for error messages.
-fn batch_keys(lines: &[CaseLine]) -> String {
+fn batch_keys(lines: &[CaseRecord]) -> String {
     let mut keys = batch_inputs(lines);
     keys.extend(
         [
@@ -338,14 +311,8 @@ fn batch_keys(lines: &[CaseLine]) -> String {
         ]
         .map(String::from),
     );
-    if let Some(vars) = lines
-        .iter()
-        .find_map(|l| l.value.get("variables")?.as_array())
-    {
-        keys.extend(
-            vars.iter()
-                .filter_map(|x| x.get("name").and_then(Value::as_str).map(String::from)),
-        );
+    if let Some(l) = lines.iter().find(|l| !l.result.variables.is_empty()) {
+        keys.extend(l.result.variables.iter().map(|v| v.name.clone()));
     }
     keys.push("final.<state variable>".into());
     keys.join(", ")
@@ -357,7 +324,7 @@ fn batch_keys(lines: &[CaseLine]) -> String {
 /// "`name`: y against x".
 pub fn batch_figure(
     name: &str,
-    lines: &[CaseLine],
+    lines: &[CaseRecord],
     x: Option<&str>,
     y: &str,
     group: Option<&str>,
@@ -373,7 +340,7 @@ pub fn batch_figure(
         _ => None,
     });
     for key in [Some(x), Some(y), group].into_iter().flatten() {
-        if !lines.iter().any(|l| batch_value(&l.value, key).is_some()) {
+        if !lines.iter().any(|l| l.value(key).is_some()) {
             return Err(PlotError::Key {
                 key: key.into(),
                 known: batch_keys(lines),
@@ -384,16 +351,14 @@ pub fn batch_figure(
     let mut curves: Vec<(f64, Vec<(f64, f64)>)> = vec![];
     let mut failed = vec![];
     for l in lines {
-        let (Some(xv), Some(yv)) = (batch_value(&l.value, x), batch_value(&l.value, y)) else {
+        let (Some(xv), Some(yv)) = (l.value(x), l.value(y)) else {
             continue;
         };
-        if l.status != "converged" {
+        if l.result.status != ResultStatus::Converged {
             failed.push((xv, yv));
             continue;
         }
-        let g = group
-            .and_then(|g| batch_value(&l.value, g))
-            .unwrap_or(f64::NAN);
+        let g = group.and_then(|g| l.value(g)).unwrap_or(f64::NAN);
         match curves.iter_mut().find(|c| c.0.to_bits() == g.to_bits()) {
             Some(c) => c.1.push((xv, yv)),
             None => curves.push((g, vec![(xv, yv)])),
@@ -443,24 +408,4 @@ pub fn batch_figure(
 fn short(v: f64) -> String {
     let s = format!("{v:.4}");
     s.trim_end_matches('0').trim_end_matches('.').to_string()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use serde_json::json;
-
-    #[test]
-    fn batch_values_are_found_where_lines_keep_them() {
-        let l = json!({"inputs": {"launch.azimuth_deg": 90.0}, "objective": 7.0,
-            "final": {"altitude_m": 5.0},
-            "variables": [{"name": "phase.a.steering.pitch.c1", "initial": 1.0, "final": 2.0}]});
-        assert_eq!(batch_value(&l, "launch.azimuth_deg"), Some(90.0));
-        assert_eq!(batch_value(&l, "inputs.launch.azimuth_deg"), Some(90.0));
-        assert_eq!(batch_value(&l, "objective"), Some(7.0));
-        assert_eq!(batch_value(&l, "final.altitude_m"), Some(5.0));
-        assert_eq!(batch_value(&l, "altitude_m"), Some(5.0));
-        assert_eq!(batch_value(&l, "phase.a.steering.pitch.c1"), Some(2.0));
-        assert_eq!(batch_value(&l, "nothing"), None);
-    }
 }

@@ -23,7 +23,7 @@ pub enum InputError {
         message: String,
     },
     /// The file is not valid TOML/JSON or does not match the schema.
-    #[error("{path}:{at}: {message}")]
+    #[error("{path}{at}: {message}")]
     Syntax {
         /// The file.
         path: String,
@@ -33,7 +33,7 @@ pub enum InputError {
         message: String,
     },
     /// A value is out of range or refers to something that does not exist.
-    #[error("{path}:{at}: {key}: {message}")]
+    #[error("{path}{at}: {}{message}", key_prefix(key))]
     Invalid {
         /// The file.
         path: String,
@@ -55,13 +55,24 @@ pub struct Location {
     pub column: usize,
 }
 
+/// `:LINE:COLUMN` after a file name, or nothing when the place is not known
+/// (a file struct built with no text, a command-line argument).
 impl fmt::Display for Location {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.line == 0 {
-            write!(f, "?")
+            Ok(())
         } else {
-            write!(f, "{}:{}", self.line, self.column)
+            write!(f, ":{}:{}", self.line, self.column)
         }
+    }
+}
+
+/// `KEY: ` before a message, or nothing for an empty key.
+fn key_prefix(key: &str) -> String {
+    if key.is_empty() {
+        String::new()
+    } else {
+        format!("{key}: ")
     }
 }
 

@@ -1,6 +1,12 @@
-//! Reports of simulation results: terminal summary, JSON document, CSV trajectory.
+//! Reports: of runs (the phase summary, the JSON document, the CSV
+//! trajectory) and of solves (the typed result record in [`record`], the
+//! iteration log and result tables in [`solve`]).
+//!
+//! Uses the state catalogue, the simulator's results, the optimizer's
+//! solution and the NLP's descriptions (through the `Nlp` trait).
 
-pub mod optim;
+pub mod record;
+pub mod solve;
 
 use std::io::Write;
 
@@ -9,7 +15,8 @@ use serde_json::{Map, Value, json};
 use crate::sim::{Run, Snapshot};
 use crate::state::Var;
 
-fn num(x: f64) -> Value {
+/// A JSON number, or null when `x` is not finite.
+pub fn json_number(x: f64) -> Value {
     serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number)
 }
 
@@ -18,10 +25,15 @@ fn num(x: f64) -> Value {
 pub fn state_json(s: &Snapshot) -> Value {
     let mut m = Map::new();
     for v in Var::ALL {
-        m.insert(v.key().to_string(), num(s.display(*v)));
+        m.insert(v.key().to_string(), json_number(s.display(*v)));
     }
-    let vec3 =
-        |a: Var, b: Var, c: Var| Value::Array(vec![num(s.get(a)), num(s.get(b)), num(s.get(c))]);
+    let vec3 = |a: Var, b: Var, c: Var| {
+        Value::Array(vec![
+            json_number(s.get(a)),
+            json_number(s.get(b)),
+            json_number(s.get(c)),
+        ])
+    };
     m.insert(
         "position_inertial_m".into(),
         vec3(

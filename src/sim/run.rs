@@ -99,7 +99,11 @@ impl std::fmt::Display for EndReason {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             EndReason::Event { var, value, .. } => {
-                write!(f, "{} = {}", var.key(), value * var.display_scale())
+                // Ten significant digits: the value as the file gave it, not
+                // its round trip through radians (29.999999999999996).
+                let shown = value * var.display_scale();
+                let shown: f64 = format!("{shown:.9e}").parse().unwrap_or(shown);
+                write!(f, "{} = {}", var.key(), shown)
             }
             EndReason::TimeLimit { max_duration_s } => write!(f, "time limit ({max_duration_s} s)"),
             EndReason::GroundImpact => write!(f, "ground impact"),
@@ -198,4 +202,31 @@ impl Run {
 pub struct RunOptions {
     /// Record every integration step (for CSV output and plots).
     pub record: bool,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn end_values_print_as_the_file_gives_them() {
+        let end = |var: Var, value_in_unit: f64| {
+            EndReason::Event {
+                index: 0,
+                var,
+                value: value_in_unit / var.display_scale(),
+            }
+            .to_string()
+        };
+        assert_eq!(
+            end(Var::FlightPathInertial, 30.0),
+            "flight_path_angle_inertial_deg = 30"
+        );
+        assert_eq!(end(Var::Time, 437.456932), "time_s = 437.456932");
+        assert_eq!(end(Var::Altitude, 92599.764), "altitude_m = 92599.764");
+        assert_eq!(
+            end(Var::DynamicPressure, 1e-7),
+            "dynamic_pressure_pa = 0.0000001"
+        );
+    }
 }

@@ -1,0 +1,78 @@
+//! The figures the commands draw with `--plot`, written and named on stderr.
+
+use std::path::{Path, PathBuf};
+
+use post_opt::batch;
+use post_opt::optim::{Iteration, Nlp};
+use post_opt::plot::{self, Format};
+use post_opt::report::record::CaseRecord;
+
+use super::CliError;
+
+/// Names the written figures on stderr.
+fn wrote(paths: &[PathBuf]) {
+    for p in paths {
+        eprintln!("wrote {}", p.display());
+    }
+}
+
+/// The file's name without its extension, for figure titles.
+pub fn stem(file: &Path) -> String {
+    file.file_stem().map_or_else(
+        || file.display().to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    )
+}
+
+/// The trajectory figures of a run.
+pub fn trajectory(
+    file: &Path,
+    run: &post_opt::Run,
+    dir: &Path,
+    formats: &[Format],
+) -> Result<(), CliError> {
+    let figs = plot::trajectory_figures(run, &stem(file))?;
+    wrote(&plot::write_all(&figs, dir, formats)?);
+    Ok(())
+}
+
+/// The convergence figure of one or more solves of `nlp`.
+pub fn convergence(
+    file: &Path,
+    nlp: &dyn Nlp,
+    histories: &[(String, Vec<Iteration>)],
+    dir: &Path,
+    formats: &[Format],
+) -> Result<(), CliError> {
+    let objective = nlp
+        .objective()
+        .map(|o| format!("{} {}", if o.maximize { "max" } else { "min" }, o.name));
+    let fig = plot::convergence_figure(
+        &format!("{}: convergence", stem(file)),
+        objective.as_deref(),
+        histories,
+    )?;
+    wrote(&plot::write_all(
+        &[("convergence".into(), fig)],
+        dir,
+        formats,
+    )?);
+    Ok(())
+}
+
+/// One output of a batch file against an input.
+pub fn batch(
+    lines_file: &Path,
+    dir: &Path,
+    formats: &[Format],
+    x: Option<&str>,
+    y: &str,
+    group: Option<&str>,
+) -> Result<(), CliError> {
+    let (lines, _) = batch::read_lines(lines_file)?;
+    let records: Vec<CaseRecord> = lines.into_iter().map(|l| l.record).collect();
+    let fig = plot::batch_figure(&stem(lines_file), &records, x, y, group)?;
+    let name = format!("batch_{}", y.replace(['.', '/', ' '], "_"));
+    wrote(&plot::write_all(&[(name, fig)], dir, formats)?);
+    Ok(())
+}

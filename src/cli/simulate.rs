@@ -1,0 +1,52 @@
+//! `post-opt simulate`: fly a problem as written.
+
+use std::path::Path;
+
+use post_opt::{Problem, Run, RunOptions, RunStatus, Simulator, report};
+
+use super::args::PlotArgs;
+use super::{CliError, Exit, emit, figures};
+
+/// The outcome of a run: done, or ended early.
+pub fn exit_of(run: &Run) -> Exit {
+    if run.status == RunStatus::Completed {
+        Exit::Done
+    } else {
+        Exit::EndedEarly
+    }
+}
+
+/// Writes the recorded trajectory of `run` as CSV.
+pub fn write_csv(path: &Path, run: &Run) -> Result<(), CliError> {
+    let file = std::fs::File::create(path).map_err(CliError::io(path))?;
+    report::write_csv(run, std::io::BufWriter::new(file)).map_err(|e| CliError::Io {
+        path: path.display().to_string(),
+        source: std::io::Error::other(e),
+    })
+}
+
+pub fn run(file: &Path, csv: Option<&Path>, json: bool, plot: &PlotArgs) -> Result<Exit, CliError> {
+    let problem = Problem::from_path(file)?;
+    let source = problem.source.clone();
+    let run = match Simulator::new(problem).run(RunOptions {
+        record: csv.is_some() || plot.plot.is_some(),
+    }) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("simulation failed: {e:#}");
+            return Ok(Exit::SimulationFailed);
+        }
+    };
+    if let Some(path) = csv {
+        write_csv(path, &run)?;
+    }
+    if let Some(dir) = &plot.plot {
+        figures::trajectory(file, &run, dir, &plot.plot_format.0)?;
+    }
+    if json {
+        emit(&format!("{:#}\n", report::run_json(&source, &run)));
+    } else {
+        emit(&report::summary(&run));
+    }
+    Ok(exit_of(&run))
+}

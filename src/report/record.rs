@@ -1,0 +1,538 @@
+//! One typed result record: what `solve --json` prints, what each batch
+//! line holds (with its case around it), what `merge` joins, what the CSV
+//! table lists and what `plot` draws from. Each key is defined here once.
+//! Numbers that are not finite are written as `null` and read back as NaN.
+
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use serde_json::{Map, Value};
+
+use super::state_json;
+use crate::nlp::Flown;
+use crate::optim::{self, Method, Nlp, Solution};
+use crate::state::Var;
+
+/// How a solve, or a batch case, ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ResultStatus {
+    /// Constraints met and first-order optimality within tolerance.
+    Converged,
+    /// The iteration limit came first.
+    MaxIterations,
+    /// The constraint violation cannot be reduced further.
+    Infeasible,
+    /// No step improved the merit, or the steps stalled.
+    LineSearchFailed,
+    /// The start, or every finite-difference point, could not be flown.
+    SimulationFailed,
+    /// A batch case whose values make the problem invalid (nothing was solved).
+    InputError,
+}
+
+impl ResultStatus {
+    /// Every status, in the order of the guide's table.
+    pub const ALL: [ResultStatus; 6] = [
+        ResultStatus::Converged,
+        ResultStatus::MaxIterations,
+        ResultStatus::Infeasible,
+        ResultStatus::LineSearchFailed,
+        ResultStatus::SimulationFailed,
+        ResultStatus::InputError,
+    ];
+
+    /// The name written in records.
+    pub fn name(self) -> &'static str {
+        match self {
+            ResultStatus::Converged => "converged",
+            ResultStatus::MaxIterations => "max_iterations",
+            ResultStatus::Infeasible => "infeasible",
+            ResultStatus::LineSearchFailed => "line_search_failed",
+            ResultStatus::SimulationFailed => "simulation_failed",
+            ResultStatus::InputError => "input_error",
+        }
+    }
+}
+
+impl From<optim::Status> for ResultStatus {
+    fn from(s: optim::Status) -> Self {
+        match s {
+            optim::Status::Converged => ResultStatus::Converged,
+            optim::Status::MaxIterations => ResultStatus::MaxIterations,
+            optim::Status::Infeasible => ResultStatus::Infeasible,
+            optim::Status::LineSearchFailed => ResultStatus::LineSearchFailed,
+            optim::Status::SimulationFailed => ResultStatus::SimulationFailed,
+        }
+    }
+}
+
+/// What the objective asks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sense {
+    /// Smaller is better.
+    Minimize,
+    /// Larger is better.
+    Maximize,
+    /// No objective: meet the constraints (targeting).
+    Target,
+}
+
+/// f64 written as null when not finite, read back from null as NaN.
+mod nullable {
+    use super::*;
+
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if x.is_finite() {
+            s.serialize_f64(*x)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+}
+
+/// An independent variable: where it started and where it ended.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VariableRecord {
+    /// Its problem path.
+    pub name: String,
+    /// Its value at the start.
+    #[serde(with = "nullable")]
+    pub initial: f64,
+    /// Its value at the reported point.
+    #[serde(rename = "final", with = "nullable")]
+    pub final_value: f64,
+}
+
+/// A constraint: its target or bound and its value at the reported point.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConstraintRecord {
+    /// Its name (variable, where, relation, bound).
+    pub name: String,
+    /// `eq` or `ineq`.
+    pub kind: String,
+    /// The target or bound.
+    #[serde(with = "nullable")]
+    pub target: f64,
+    /// Its value at the reported point (null when it could not be read).
+    #[serde(with = "nullable")]
+    pub value: f64,
+    /// Met when within this of the target or bound.
+    #[serde(with = "nullable")]
+    pub tolerance: f64,
+}
+
+/// One iteration of the log.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IterationRecord {
+    /// Iteration number (0 = the start).
+    pub iteration: usize,
+    /// Objective in the user's sense and units.
+    #[serde(with = "nullable")]
+    pub objective: f64,
+    /// Largest violation in units of each constraint's tolerance.
+    #[serde(with = "nullable")]
+    pub max_violation: f64,
+    /// Scaled first-order optimality.
+    #[serde(with = "nullable")]
+    pub optimality: f64,
+    /// Largest scaled change of a variable in the step just taken.
+    #[serde(with = "nullable")]
+    pub step: f64,
+    /// Simulations so far.
+    pub simulations: usize,
+}
+
+impl From<&optim::Iteration> for IterationRecord {
+    fn from(it: &optim::Iteration) -> Self {
+        IterationRecord {
+            iteration: it.iteration,
+            objective: it.objective,
+            max_violation: it.max_violation,
+            optimality: it.optimality,
+            step: it.step,
+            simulations: it.evaluations,
+        }
+    }
+}
+
+/// Which end-state values a record carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FinalState {
+    /// Every catalogue key and the state vectors (`solve --json`).
+    All,
+    /// The summary keys of [`SUMMARY_KEYS`] (batch lines).
+    Summary,
+}
+
+/// The end-state values every batch line carries (besides the objective
+/// and the constrained variables).
+pub const SUMMARY_KEYS: [Var; 12] = [
+    Var::Time,
+    Var::Altitude,
+    Var::VelocityInertialNorm,
+    Var::FlightPathInertial,
+    Var::Mass,
+    Var::PropellantMass,
+    Var::Latitude,
+    Var::Longitude,
+    Var::Downrange,
+    Var::Inclination,
+    Var::ApogeeAltitude,
+    Var::PerigeeAltitude,
+];
+
+/// The result of one solve.
+///
+/// The reported point is the best one found (the least violated beyond
+/// tolerance, then the lowest objective), not necessarily the last iterate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SolveRecord {
+    /// How it ended.
+    pub status: ResultStatus,
+    /// Why, in words.
+    pub message: String,
+    /// `sqp` or `pgm`.
+    pub method: String,
+    /// The objective variable and where it is read (null when targeting).
+    pub objective_name: Option<String>,
+    /// What the objective asks.
+    pub sense: Sense,
+    /// The objective at the reported point, in its own sense (null when
+    /// targeting or not known).
+    pub objective: Option<f64>,
+    /// Iterations taken.
+    pub iterations: usize,
+    /// Simulations used.
+    pub simulations: usize,
+    /// Largest constraint violation at the reported point, in tolerances.
+    #[serde(with = "nullable")]
+    pub max_constraint_violation: f64,
+    /// The variables.
+    pub variables: Vec<VariableRecord>,
+    /// The constraints.
+    pub constraints: Vec<ConstraintRecord>,
+    /// The iteration log (left out of batch lines).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub history: Option<Vec<IterationRecord>>,
+    /// The end state at the reported point, keys in their units.
+    #[serde(rename = "final")]
+    pub final_state: Option<Map<String, Value>>,
+    /// Why the reported point could not be flown again, if it could not.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub run_error: Option<String>,
+    /// Wall-clock time of the solve.
+    #[serde(with = "nullable")]
+    pub wall_time_s: f64,
+}
+
+impl SolveRecord {
+    /// The record of `sol` (solved by `method`), with what its point flew
+    /// to (`flown`).
+    pub fn new(
+        nlp: &dyn Nlp,
+        sol: &Solution,
+        method: Method,
+        flown: &Flown,
+        final_state: FinalState,
+        with_history: bool,
+        wall_time_s: f64,
+    ) -> SolveRecord {
+        let run = flown.run.as_ref().ok();
+        let values = flown.values.as_deref();
+        let state = run
+            .and_then(|r| r.final_state())
+            .map(|s| match final_state {
+                FinalState::All => match state_json(s) {
+                    Value::Object(m) => m,
+                    _ => Map::new(),
+                },
+                FinalState::Summary => SUMMARY_KEYS
+                    .iter()
+                    .map(|v| (v.key().to_string(), super::json_number(s.display(*v))))
+                    .collect(),
+            });
+        SolveRecord {
+            status: sol.status.into(),
+            message: sol.message.clone(),
+            method: method.name().to_string(),
+            objective_name: nlp.objective().map(|o| o.name.clone()),
+            sense: match nlp.objective() {
+                None => Sense::Target,
+                Some(o) if o.maximize => Sense::Maximize,
+                Some(_) => Sense::Minimize,
+            },
+            objective: nlp
+                .objective()
+                .and_then(|_| sol.objective.is_finite().then_some(sol.objective)),
+            iterations: sol.iterations,
+            simulations: sol.evaluations,
+            max_constraint_violation: sol.max_violation,
+            variables: nlp
+                .variables()
+                .iter()
+                .zip(&sol.x)
+                .map(|(v, x)| VariableRecord {
+                    name: v.name.clone(),
+                    initial: v.initial,
+                    final_value: *x,
+                })
+                .collect(),
+            constraints: nlp
+                .constraints()
+                .iter()
+                .enumerate()
+                .map(|(i, c)| ConstraintRecord {
+                    name: c.name.clone(),
+                    kind: c.kind.name().to_string(),
+                    target: flown.targets.get(i).copied().unwrap_or(f64::NAN),
+                    value: values.map_or(f64::NAN, |v| v[i]),
+                    tolerance: c.scale,
+                })
+                .collect(),
+            history: with_history.then(|| sol.history.iter().map(Into::into).collect()),
+            final_state: state,
+            run_error: flown.run.as_ref().err().map(|e| e.to_string()),
+            wall_time_s,
+        }
+    }
+
+    /// The record of a case that could not even be set up (an invalid row).
+    pub fn input_error(message: String, wall_time_s: f64) -> SolveRecord {
+        SolveRecord {
+            status: ResultStatus::InputError,
+            message,
+            method: String::new(),
+            objective_name: None,
+            sense: Sense::Target,
+            objective: None,
+            iterations: 0,
+            simulations: 0,
+            max_constraint_violation: f64::NAN,
+            variables: Vec::new(),
+            constraints: Vec::new(),
+            history: None,
+            final_state: None,
+            run_error: None,
+            wall_time_s,
+        }
+    }
+
+    /// A value of the end state (`final.KEY`).
+    pub fn final_value(&self, key: &str) -> Option<f64> {
+        self.final_state.as_ref()?.get(key)?.as_f64()
+    }
+}
+
+/// The inputs of a batch case: problem path → value, in column order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Inputs(pub Vec<(String, f64)>);
+
+impl Inputs {
+    /// The value of the input `path`.
+    pub fn get(&self, path: &str) -> Option<f64> {
+        self.0.iter().find(|(k, _)| k == path).map(|(_, v)| *v)
+    }
+}
+
+impl Serialize for Inputs {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for Inputs {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Inputs, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = Inputs;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a table of problem paths and numbers")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut a: A) -> Result<Inputs, A::Error> {
+                let mut out = Vec::new();
+                while let Some((k, v)) = a.next_entry::<String, f64>()? {
+                    out.push((k, v));
+                }
+                Ok(Inputs(out))
+            }
+        }
+        d.deserialize_map(Visit)
+    }
+}
+
+/// One batch line: the case and its result.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CaseRecord {
+    /// Fingerprint of the batch (problem text, cases, method, warm start).
+    pub batch: String,
+    /// Case number (0-based, in the order of the cases).
+    pub case: usize,
+    /// Number of cases in the whole batch.
+    pub total_cases: usize,
+    /// The case's values of the problem paths.
+    pub inputs: Inputs,
+    /// The case whose solution this one started from.
+    pub warm_start_from: Option<usize>,
+    /// The result.
+    #[serde(flatten)]
+    pub result: SolveRecord,
+}
+
+impl CaseRecord {
+    /// A number of the line by key: an input path (`inputs.PATH` or
+    /// `PATH`), a top-level count (`objective`, `iterations`,
+    /// `simulations`, `max_constraint_violation`, `wall_time_s`), an
+    /// end-state key (`final.KEY` or `KEY`), a variable's final value (its
+    /// path) or a constraint's value (its name).
+    pub fn value(&self, key: &str) -> Option<f64> {
+        let r = &self.result;
+        if let Some(k) = key.strip_prefix("inputs.") {
+            return self.inputs.get(k);
+        }
+        if let Some(k) = key.strip_prefix("final.") {
+            return r.final_value(k);
+        }
+        let finite = |x: f64| x.is_finite().then_some(x);
+        let scalar = match key {
+            "objective" => r.objective,
+            "iterations" => Some(r.iterations as f64),
+            "simulations" => Some(r.simulations as f64),
+            "max_constraint_violation" => finite(r.max_constraint_violation),
+            "wall_time_s" => finite(r.wall_time_s),
+            _ => None,
+        };
+        self.inputs
+            .get(key)
+            .or(scalar)
+            .or_else(|| r.final_value(key))
+            .or_else(|| {
+                r.variables
+                    .iter()
+                    .find(|v| v.name == key)
+                    .and_then(|v| finite(v.final_value))
+            })
+            .or_else(|| {
+                r.constraints
+                    .iter()
+                    .find(|c| c.name == key)
+                    .and_then(|c| finite(c.value))
+            })
+    }
+
+    /// Where a warm-started neighbour starts: the solution when the case
+    /// converged, else the point it started from.
+    pub fn start_for_neighbours(&self) -> Option<Vec<f64>> {
+        let vars = &self.result.variables;
+        if vars.is_empty() {
+            return None;
+        }
+        let converged = self.result.status == ResultStatus::Converged;
+        vars.iter()
+            .map(|v| {
+                let x = if converged { v.final_value } else { v.initial };
+                x.is_finite().then_some(x)
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line() -> CaseRecord {
+        CaseRecord {
+            batch: "b".into(),
+            case: 3,
+            total_cases: 9,
+            inputs: Inputs(vec![("z.first".into(), 2.0), ("a.second".into(), 1.0)]),
+            warm_start_from: Some(2),
+            result: SolveRecord {
+                status: ResultStatus::Converged,
+                message: "ok".into(),
+                method: "sqp".into(),
+                objective_name: Some("mass_kg (final)".into()),
+                sense: Sense::Maximize,
+                objective: Some(7.0),
+                iterations: 4,
+                simulations: 40,
+                max_constraint_violation: 0.5,
+                variables: vec![VariableRecord {
+                    name: "phase.a.steering.pitch.c1".into(),
+                    initial: 1.0,
+                    final_value: 2.0,
+                }],
+                constraints: vec![ConstraintRecord {
+                    name: "altitude_m = 5".into(),
+                    kind: "eq".into(),
+                    target: 5.0,
+                    value: f64::NAN,
+                    tolerance: 1.0,
+                }],
+                history: None,
+                final_state: Some(
+                    [("altitude_m".to_string(), serde_json::json!(5.0))]
+                        .into_iter()
+                        .collect(),
+                ),
+                run_error: None,
+                wall_time_s: 0.1,
+            },
+        }
+    }
+
+    #[test]
+    fn a_line_reads_back_as_written_with_null_for_nan_and_inputs_in_column_order() {
+        let l = line();
+        let text = serde_json::to_string(&l).unwrap();
+        assert!(
+            text.starts_with(
+                r#"{"batch":"b","case":3,"total_cases":9,"inputs":{"z.first":2.0,"a.second":1.0}"#
+            ),
+            "{text}"
+        );
+        assert!(text.contains(r#""value":null"#), "{text}");
+        assert!(!text.contains("history"), "{text}");
+        let back: CaseRecord = serde_json::from_str(&text).unwrap();
+        assert!(back.result.constraints[0].value.is_nan());
+        let mut l2 = l.clone();
+        l2.result.constraints[0].value = 0.0;
+        let mut b2 = back.clone();
+        b2.result.constraints[0].value = 0.0;
+        assert_eq!(b2, l2);
+    }
+
+    #[test]
+    fn values_are_found_by_the_keys_a_plot_uses() {
+        let l = line();
+        assert_eq!(l.value("z.first"), Some(2.0));
+        assert_eq!(l.value("inputs.a.second"), Some(1.0));
+        assert_eq!(l.value("objective"), Some(7.0));
+        assert_eq!(l.value("iterations"), Some(4.0));
+        assert_eq!(l.value("final.altitude_m"), Some(5.0));
+        assert_eq!(l.value("altitude_m"), Some(5.0));
+        assert_eq!(l.value("phase.a.steering.pitch.c1"), Some(2.0));
+        assert_eq!(l.value("altitude_m = 5"), None, "a NaN value is no value");
+        assert_eq!(l.value("nothing"), None);
+        assert_eq!(l.start_for_neighbours(), Some(vec![2.0]));
+    }
+
+    #[test]
+    fn statuses_are_written_as_the_guide_names_them() {
+        for s in ResultStatus::ALL {
+            let text = serde_json::to_string(&s).unwrap();
+            assert_eq!(text, format!("\"{}\"", s.name()));
+        }
+        let e: Result<ResultStatus, _> = serde_json::from_str("\"invalid_case\"");
+        assert!(e.is_err());
+    }
+}

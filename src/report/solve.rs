@@ -1,0 +1,105 @@
+//! Text reports of solves: the iteration log, the result table of one
+//! solve and the comparison table of several, all from result records.
+
+use super::record::{Sense, SolveRecord};
+use crate::optim::Iteration;
+
+/// Header of the iteration log.
+pub fn iteration_header() -> String {
+    format!(
+        "{:>4} {:>16} {:>12} {:>11} {:>10} {:>6}",
+        "iter", "objective", "max viol", "optimality", "step", "sims"
+    )
+}
+
+/// One iteration line.
+pub fn iteration_line(it: &Iteration) -> String {
+    format!(
+        "{:>4} {:>16.6} {:>12.4e} {:>11.3e} {:>10.3e} {:>6}",
+        it.iteration, it.objective, it.max_violation, it.optimality, it.step, it.evaluations
+    )
+}
+
+/// A value for a table column: six decimals where they read well, else
+/// scientific notation.
+pub fn table_number(x: f64) -> String {
+    if x == 0.0 || (x.abs() >= 1e-3 && x.abs() < 1e7) {
+        format!("{x:.6}")
+    } else {
+        format!("{x:.6e}")
+    }
+}
+
+/// Variables before/after, constraints with target and value, the objective.
+pub fn result_table(r: &SolveRecord) -> String {
+    let mut s = format!("status: {} ({})\n", r.status.name(), r.message);
+    s += &format!(
+        "iterations: {}, simulations: {}\n\n",
+        r.iterations, r.simulations
+    );
+    s += &format!("{:<48} {:>16} {:>16}\n", "variable", "initial", "final");
+    for v in &r.variables {
+        s += &format!(
+            "{:<48} {:>16} {:>16}\n",
+            v.name,
+            table_number(v.initial),
+            table_number(v.final_value)
+        );
+    }
+    if !r.constraints.is_empty() {
+        s += &format!(
+            "\n{:<48} {:>16} {:>16} {:>10}\n",
+            "constraint", "target", "value", "tolerance"
+        );
+        for c in &r.constraints {
+            s += &format!(
+                "{:<48} {:>16} {:>16} {:>10}\n",
+                c.name,
+                table_number(c.target),
+                table_number(c.value),
+                table_number(c.tolerance)
+            );
+        }
+    }
+    if let Some(name) = &r.objective_name {
+        let sense = if r.sense == Sense::Maximize {
+            "maximize"
+        } else {
+            "minimize"
+        };
+        s += &format!(
+            "\nobjective: {sense} {name} = {}\n",
+            table_number(r.objective.unwrap_or(f64::NAN))
+        );
+    }
+    if let Some(e) = &r.run_error {
+        s += &format!("\nthe reported point could not be flown again: {e}\n");
+    }
+    s
+}
+
+/// Header of the comparison table.
+pub fn compare_header() -> String {
+    format!(
+        "{:<6} {:<20} {:>16} {:>12} {:>6} {:>6} {:>10}\n",
+        "method", "status", "objective", "max viol", "iter", "sims", "wall [s]"
+    )
+}
+
+/// One method's row of the comparison table.
+pub fn compare_row(r: &SolveRecord) -> String {
+    format!(
+        "{:<6} {:<20} {:>16.6} {:>12.4e} {:>6} {:>6} {:>10.3}\n",
+        r.method,
+        r.status.name(),
+        r.objective.unwrap_or(if r.sense == Sense::Target {
+            0.0
+        } else {
+            f64::NAN
+        }),
+        r.max_constraint_violation,
+        r.iterations,
+        r.simulations,
+        r.wall_time_s
+    )
+}
