@@ -2,8 +2,13 @@
 //! post-opt: a re-implementation of NASA's POST (Program to Optimize Simulated
 //! Trajectories). A multi-phase 3-DoF point-mass launch-vehicle simulator
 //! ([`sim`]) over physical models ([`models`]), driven by problem files
-//! ([`problem`]); [`optim`] solves them, [`batch`] solves many cases; [`report`]
-//! turns runs into tables, JSON and CSV, [`plot`] into figures.
+//! ([`problem`]) whose variables are the state catalogue ([`state`]); [`nlp`]
+//! makes the simulator a nonlinear program, [`optim`] solves it, [`batch`]
+//! solves many cases; [`report`] turns runs and solves into records, tables,
+//! JSON and CSV, [`plot`] into figures.
+//!
+//! Imports run one way: state ← models ← problem ← sim ← nlp → optim (which
+//! knows only its `Nlp` trait) ← batch, report, plot ← the command line.
 
 pub mod batch;
 pub mod models;

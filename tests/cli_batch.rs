@@ -50,6 +50,17 @@ fn ok(o: &Output) {
     );
 }
 
+/// The case numbers of output lines, in the order written.
+fn case_order(text: &str) -> Vec<u64> {
+    text.lines()
+        .map(|l| {
+            serde_json::from_str::<Value>(l).unwrap()["case"]
+                .as_u64()
+                .unwrap()
+        })
+        .collect()
+}
+
 /// Lines of an output file by case, without the timing field; panics on a
 /// repeated case.
 fn cases(path: &Path) -> BTreeMap<u64, Value> {
@@ -409,15 +420,10 @@ fn lines_to_stdout_come_in_case_order_and_a_csv_is_still_written() {
         .output()
         .unwrap();
     ok(&o);
-    let order: Vec<u64> = String::from_utf8_lossy(&o.stdout)
-        .lines()
-        .map(|l| {
-            serde_json::from_str::<Value>(l).unwrap()["case"]
-                .as_u64()
-                .unwrap()
-        })
-        .collect();
-    assert_eq!(order, [0, 1, 2, 3, 4, 5]);
+    assert_eq!(
+        case_order(&String::from_utf8_lossy(&o.stdout)),
+        [0, 1, 2, 3, 4, 5]
+    );
     assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count(), 7);
 }
 

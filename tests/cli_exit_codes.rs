@@ -24,23 +24,10 @@ fn tmp(name: &str) -> PathBuf {
     p
 }
 
-/// The shuttle with every pitch rate at −0.4 °/s: its second stage dives
-/// into the air and the 20-s RK4 steps diverge (tests/run_status.rs).
+/// The diving shuttle (tests/common) as a file.
 fn diving_shuttle() -> PathBuf {
-    let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
-    let mut dive = String::new();
-    for line in text.lines() {
-        let line = match line.find("c1 = -") {
-            Some(at) if line.starts_with("steering.pitch") => {
-                format!("{}c1 = -0.4 }}", &line[..at])
-            }
-            _ => line.to_string(),
-        };
-        dive.push_str(&line);
-        dive.push('\n');
-    }
     let p = tmp("dive.toml");
-    std::fs::write(&p, dive).unwrap();
+    std::fs::write(&p, common::diving_shuttle_text()).unwrap();
     p
 }
 

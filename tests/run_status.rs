@@ -244,18 +244,7 @@ fn a_step_too_long_for_a_dive_is_a_divergence_not_a_trajectory() {
     // With the case's 20-s steps RK4 blows up (the located ground impact
     // once reported 9e8 m/s); with 0.5-s steps it hits the ground near
     // 2.4 km/s.
-    let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
-    let mut dive = String::new();
-    for line in text.lines() {
-        let line = match line.find("c1 = -") {
-            Some(at) if line.starts_with("steering.pitch") => {
-                format!("{}c1 = -0.4 }}", &line[..at])
-            }
-            _ => line.to_string(),
-        };
-        dive.push_str(&line);
-        dive.push('\n');
-    }
+    let dive = common::diving_shuttle_text();
     let sim = post_opt::Simulator::new(common::parse(&dive).0);
     let err = sim
         .run(post_opt::RunOptions { record: false })

@@ -1,7 +1,9 @@
 //! Batches of cases: one problem file solved many times with some of its
 //! numbers replaced per case (from a CSV table or a sweep grid), in parallel,
 //! streamed to JSON lines that an interrupted run resumes and shards merge.
-//! Knows problem paths and the optimizer's entry point, nothing of physics.
+//!
+//! Uses the NLP (problem paths, building one per case), the optimizer's
+//! entry point and the result record; nothing of physics.
 
 mod cases;
 mod lines;

@@ -2,6 +2,8 @@
 //! altitude against downrange and the ground track; convergence of solves;
 //! one batch output against a swept input. Built as [`figure::Figure`] data,
 //! rendered to SVG and PNG by [`figure::render`].
+//!
+//! Uses the state catalogue, runs, the iteration log and result records.
 
 pub mod figure;
 

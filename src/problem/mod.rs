@@ -1,6 +1,9 @@
 //! The validated, typed problem: everything in SI units and radians, names
 //! resolved to indices. Built from a TOML problem file ([`file`](mod@file)) or from the
 //! earlier rewrite's JSON phase array ([`legacy`]); consumed by the simulator.
+//! Errors name the file, the line and column, and the key ([`error`]).
+//!
+//! Uses the state catalogue and the physical models.
 
 pub mod build;
 pub mod error;

@@ -60,3 +60,21 @@ pub fn solve_converged(
     );
     sol
 }
+
+/// The shuttle with every pitch rate at −0.4 °/s: its second stage turns
+/// down into the air at 5 km/s, where the case's 20-s RK4 steps diverge.
+pub fn diving_shuttle_text() -> String {
+    let text = std::fs::read_to_string(repo("problems/shuttle_ascent.toml")).unwrap();
+    let mut dive = String::new();
+    for line in text.lines() {
+        let line = match line.find("c1 = -") {
+            Some(at) if line.starts_with("steering.pitch") => {
+                format!("{}c1 = -0.4 }}", &line[..at])
+            }
+            _ => line.to_string(),
+        };
+        dive.push_str(&line);
+        dive.push('\n');
+    }
+    dive
+}
