@@ -29,18 +29,32 @@ pub fn segment(xs: &[f64], x: f64) -> usize {
 }
 
 /// Index and weight for `x` in a given segment: linear (extrapolated beyond
-/// the segment's ends if `x` has left it), constant in the end segments.
+/// the segment's ends if `x` has left it); in the end segments constant
+/// (`Clamp`) or the end interval's line (`Linear`).
 #[inline]
-fn in_segment(xs: &[f64], seg: usize, x: f64) -> (usize, f64) {
+fn in_segment(xs: &[f64], seg: usize, x: f64, extrapolate: Extrapolate) -> (usize, f64) {
     let n = xs.len();
-    if n < 2 || seg == 0 {
+    if n < 2 {
         return (0, 0.0);
     }
-    if seg >= n {
-        return (n - 2, 1.0);
-    }
-    let i = seg - 1;
+    let i = match (seg, extrapolate) {
+        (0, Extrapolate::Clamp) => return (0, 0.0),
+        (s, Extrapolate::Clamp) if s >= n => return (n - 2, 1.0),
+        (0, Extrapolate::Linear) => 0,
+        (s, Extrapolate::Linear) if s >= n => n - 2,
+        (s, _) => s - 1,
+    };
     (i, (x - xs[i]) / (xs[i + 1] - xs[i]))
+}
+
+/// What a table gives beyond its breakpoints.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Extrapolate {
+    /// The value at the nearest end (POST's tables).
+    #[default]
+    Clamp,
+    /// The end interval's line continued.
+    Linear,
 }
 
 /// One table axis: the state variable it is indexed by and its breakpoints (SI).
@@ -59,6 +73,8 @@ pub struct Table {
     pub axes: Vec<Axis>,
     /// Values, row-major (last axis fastest).
     pub data: Vec<f64>,
+    /// Beyond the breakpoints.
+    pub extrapolate: Extrapolate,
 }
 
 impl Table {
@@ -67,6 +83,7 @@ impl Table {
         Table {
             axes: Vec::new(),
             data: vec![value],
+            extrapolate: Extrapolate::Clamp,
         }
     }
 
@@ -109,7 +126,7 @@ impl Table {
             s *= xs.len();
             let x = value_of(self.axes[k].var);
             let seg = segments.map_or_else(|| segment(xs, x), |sg| sg[k]);
-            let (i, w) = in_segment(xs, seg, x);
+            let (i, w) = in_segment(xs, seg, x, self.extrapolate);
             idx[k] = i;
             single[k] = xs.len() == 1;
             wts[k] = if single[k] { 0.0 } else { w };
@@ -240,6 +257,7 @@ mod tests {
                 },
             ],
             data: vec![1.0, 2.0, 3.0, 10.0, 20.0, 30.0],
+            extrapolate: Extrapolate::Clamp,
         };
         let v = t.eval(|var| if var == Var::AlphaDeg { 0.25 } else { 3.0 });
         // row 0 at mach 3: 2.5; row 1: 25; alpha 0.25 → 2.5 + 0.25*22.5

@@ -138,6 +138,33 @@ impl Us1962 {
         }
     }
 
+    /// dρ/dz at geometric altitude `z_m`: in a layer linear in geopotential
+    /// altitude H, d ln ρ/dH = −(g0/(R T) + dT/dH / T) and dH/dz = (r0/(r0 + z))²;
+    /// above 90 km, d ln ρ/dz = −(g(z)/(R T) + dT/dz / T).
+    pub fn density_gradient(&self, z_m: f64) -> f64 {
+        let s = self.at(z_m);
+        let g_ratio = (self.r0_m / (self.r0_m + z_m)).powi(2);
+        let t = s.temperature_k;
+        let dlnrho_dz = if z_m < UPPER[0].0 {
+            let h = self.geopotential_m(z_m);
+            if h >= self.junction_h_m {
+                // Held at the junction's state (the lower layers end there).
+                0.0
+            } else {
+                let i = self.lower.iter().rposition(|l| h >= l.base_m).unwrap_or(0);
+                -(G0_MPS2 / (R_AIR * t) + self.lower[i].lapse_kpm / t) * g_ratio
+            }
+        } else {
+            let i = self
+                .upper
+                .iter()
+                .rposition(|l| z_m >= l.base_m)
+                .unwrap_or(0);
+            -(G0_MPS2 * g_ratio / (R_AIR * t) + self.upper[i].lapse_kpm / t)
+        };
+        s.density_kgpm3 * dlnrho_dz
+    }
+
     /// Geopotential altitude (m) of a geometric altitude (m).
     pub fn geopotential_m(&self, z_m: f64) -> f64 {
         self.r0_m * z_m / (self.r0_m + z_m)
@@ -217,6 +244,18 @@ pub struct AtmTable {
 }
 
 impl AtmTable {
+    /// dρ/dz at geometric altitude `z_m` (log-linear between rows, zero
+    /// beyond the ends, where the table is held).
+    pub fn density_gradient(&self, z_m: f64) -> f64 {
+        let xs = &self.altitude_m;
+        if xs.len() < 2 || z_m <= xs[0] || z_m >= xs[xs.len() - 1] {
+            return 0.0;
+        }
+        let (i, _) = crate::models::aero::bracket(xs, z_m);
+        let slope = (self.ln_density[i + 1] - self.ln_density[i]) / (xs[i + 1] - xs[i]);
+        self.at(z_m).density_kgpm3 * slope
+    }
+
     /// State at geometric altitude `z_m`.
     pub fn at(&self, z_m: f64) -> AtmState {
         let (i, w) = crate::models::aero::bracket(&self.altitude_m, z_m);
@@ -250,6 +289,15 @@ pub enum Atmosphere {
 }
 
 impl Atmosphere {
+    /// dρ/dz (kg/m⁴) at geometric altitude `z_m`.
+    pub fn density_gradient(&self, z_m: f64) -> f64 {
+        match self {
+            Atmosphere::None => 0.0,
+            Atmosphere::Us1962(a) => a.density_gradient(z_m),
+            Atmosphere::Table(t) => t.density_gradient(z_m),
+        }
+    }
+
     /// State at geometric altitude `z_m`.
     #[inline]
     pub fn at(&self, z_m: f64) -> AtmState {
@@ -264,6 +312,28 @@ impl Atmosphere {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_density_gradient_is_the_slope_of_the_density() {
+        let a = Us1962::new(Us1962::STANDARD_R0_M);
+        for z in [
+            100.0, 5_000.0, 15_000.0, 30_000.0, 50_000.0, 85_000.0, 95_000.0, 200_000.0,
+        ] {
+            let d = 0.5;
+            let fd = (a.at(z + d).density_kgpm3 - a.at(z - d).density_kgpm3) / (2.0 * d);
+            let g = a.density_gradient(z);
+            assert!((g / fd - 1.0).abs() < 1e-6, "z = {z}: {g} vs {fd}");
+        }
+        let t = AtmTable {
+            altitude_m: vec![0.0, 1000.0],
+            temperature_k: vec![288.0, 280.0],
+            ln_pressure: vec![1e5f64.ln(), 9e4f64.ln()],
+            ln_density: vec![1.2f64.ln(), 1.1f64.ln()],
+        };
+        let fd = (t.at(500.5).density_kgpm3 - t.at(499.5).density_kgpm3) / 1.0;
+        assert!((t.density_gradient(500.0) / fd - 1.0).abs() < 1e-6);
+        assert_eq!(t.density_gradient(2000.0), 0.0);
+    }
 
     #[test]
     fn continuous_at_layer_bases() {

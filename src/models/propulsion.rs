@@ -46,6 +46,8 @@ pub struct Vehicle {
     pub propellant_mass_kg: f64,
     /// Reference area of the aerodynamic coefficients.
     pub reference_area_m2: f64,
+    /// Nose radius for the stagnation-point heat flux (None: not reported).
+    pub nose_radius_m: Option<f64>,
     /// Engines, all burning together.
     pub engines: Vec<Engine>,
     /// Aerodynamic coefficients.
@@ -60,6 +62,7 @@ pub struct PropulsionSet {
     vac_body_n: Vector3<f64>,
     exit_body_m2: Vector3<f64>,
     mass_flow_full_kgps: f64,
+    vac_total_n: f64,
 }
 
 /// Thrust at one instant.
@@ -81,6 +84,7 @@ impl PropulsionSet {
             vac_body_n: Vector3::zeros(),
             exit_body_m2: Vector3::zeros(),
             mass_flow_full_kgps: 0.0,
+            vac_total_n: 0.0,
         };
         for e in engines {
             let d = e.direction_body();
@@ -93,8 +97,29 @@ impl PropulsionSet {
             set.vac_body_n += d * e.thrust_vac_n;
             set.exit_body_m2 += d * e.exit_area_m2;
             set.mass_flow_full_kgps += e.mass_flow_kgps();
+            set.vac_total_n += e.thrust_vac_n;
         }
         set
+    }
+
+    /// Σ vacuum thrust over the engines, body axes (N).
+    pub fn vac_body_n(&self) -> Vector3<f64> {
+        self.vac_body_n
+    }
+
+    /// Σ exit area along each thrust line, body axes (m²).
+    pub fn exit_body_m2(&self) -> Vector3<f64> {
+        self.exit_body_m2
+    }
+
+    /// Σ vacuum thrust magnitudes (N): what the rocket equation's Δv counts.
+    pub fn vac_total_n(&self) -> f64 {
+        self.vac_total_n
+    }
+
+    /// Propellant mass flow at full throttle (kg/s).
+    pub fn mass_flow_full_kgps(&self) -> f64 {
+        self.mass_flow_full_kgps
     }
 
     /// True when there is at least one engine.

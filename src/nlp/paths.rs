@@ -9,7 +9,7 @@ use super::spec::{ConstraintFile, OptimizeFile};
 use crate::problem::error::did_you_mean;
 use crate::problem::file::{
     EndsFile, EngineFile, LaunchFile, PhaseFile, PlanetFile, PolyFile, ProblemFile, SteeringFile,
-    VehicleFile,
+    ThrottleFile, VehicleFile,
 };
 
 /// A numeric field of a file struct: a plain number, or an optional one
@@ -34,6 +34,20 @@ impl NumField for Option<f64> {
     }
     fn write(&mut self, v: f64) {
         *self = Some(v);
+    }
+}
+
+/// A phase's throttle is a number unless it is a program (whose
+/// coefficients and table values have paths of their own).
+impl NumField for Option<ThrottleFile> {
+    fn read(&self) -> Option<f64> {
+        match self {
+            Some(ThrottleFile::Constant(x)) => Some(*x),
+            _ => None,
+        }
+    }
+    fn write(&mut self, v: f64) {
+        *self = Some(ThrottleFile::Constant(v));
     }
 }
 
@@ -107,6 +121,7 @@ fields! {
         PropellantMass => propellant_mass_kg,
         PayloadMass => payload_mass_kg,
         ReferenceArea => reference_area_m2,
+        NoseRadius => nose_radius_m,
     }
 }
 
@@ -126,7 +141,9 @@ fields! {
     PhaseField of PhaseFile {
         Step => step_s,
         Throttle => throttle,
+        MinThrottle => min_throttle,
         MaxSensedAcceleration => max_sensed_acceleration_mps2,
+        MaxDynamicPressure => max_dynamic_pressure_pa,
         MaxDuration => max_duration_s,
         Tolerance => tolerance,
         MaxStep => max_step_s,
@@ -584,7 +601,7 @@ mod tests {
         paths.extend(PhaseField::keys().map(|k| format!("phase.liftoff.{k}")));
         paths.extend(Coefficient::keys().map(|k| format!("phase.liftoff.steering.pitch.{k}")));
         paths.push("phase.liftoff.end[0].value".into());
-        assert_eq!(paths.len(), 7 + 9 + 4 + 5 + 6 + 4 + 1);
+        assert_eq!(paths.len(), 7 + 9 + 5 + 5 + 8 + 4 + 1);
         for path in &paths {
             let slot = Slot::address(&base, path).unwrap_or_else(|e| panic!("{path}: {e}"));
             let mut f = base.clone();

@@ -4,8 +4,10 @@
 
 use super::error::{InputError, KeyPath, Location, Locator, did_you_mean, unknown_state_variable};
 use super::file::*;
-use super::{Direction, EndCondition, Integrator, Launch, Phase, Problem, Wind};
-use crate::models::aero::{Axis, Coefficients, Table};
+use super::{
+    Direction, EndCondition, Integrator, Jettison, Launch, Phase, Problem, ThrottleLaw, Wind,
+};
+use crate::models::aero::{Axis, Coefficients, Extrapolate, Table};
 use crate::models::atmosphere::{AtmTable, Atmosphere, Us1962};
 use crate::models::planet::{Gravity, Planet};
 use crate::models::propulsion::{Engine, Vehicle};
@@ -421,6 +423,10 @@ impl Builder<'_> {
                 .non_negative(v.propellant_mass_kg, &p.key("propellant_mass_kg"))?,
             reference_area_m2: self
                 .non_negative(v.reference_area_m2, &p.key("reference_area_m2"))?,
+            nose_radius_m: match v.nose_radius_m {
+                Some(r) => Some(self.positive(r, &p.key("nose_radius_m"))?),
+                None => None,
+            },
             engines,
             aero,
         })
@@ -455,7 +461,93 @@ impl Builder<'_> {
         let dims: Vec<usize> = axes.iter().map(|a| a.breakpoints.len()).collect();
         let mut data = Vec::with_capacity(dims.iter().product());
         flatten(&t.data, &dims, &mut data).map_err(|m| self.err(&p.key("data"), m))?;
-        Ok(Table { axes, data })
+        Ok(Table {
+            axes,
+            data,
+            extrapolate: extrapolate(t.extrapolate),
+        })
+    }
+
+    /// A phase's throttle: a number in [0, 1], a polynomial or a table in a
+    /// state-level variable.
+    fn throttle(&self, t: &ThrottleFile, p: &KeyPath) -> Result<ThrottleLaw, InputError> {
+        let prog = match t {
+            ThrottleFile::Constant(x) => {
+                self.check((0.0..=1.0).contains(x), p, "must be within [0, 1]")?;
+                return Ok(ThrottleLaw::Constant(*x));
+            }
+            ThrottleFile::Program(prog) => prog,
+        };
+        let var = self.var(
+            &prog.variable,
+            &p.key("variable"),
+            Level::State,
+            "for a throttle program: it is computed from the forces the throttle decides",
+        )?;
+        let scale = var.display_scale();
+        let coefs = [prog.c0, prog.c1, prog.c2, prog.c3];
+        match (&prog.values, &prog.throttle) {
+            (None, None) => {
+                if coefs.iter().all(Option::is_none) {
+                    return Err(self.err(
+                        p,
+                        "give the polynomial's c0..c3, or a table's values and throttle",
+                    ));
+                }
+                if prog.extrapolate.is_some() {
+                    return Err(self.err(&p.key("extrapolate"), "only a table extrapolates"));
+                }
+                let mut c = [0.0; 4];
+                for (k, (ck, name)) in coefs.iter().zip(["c0", "c1", "c2", "c3"]).enumerate() {
+                    c[k] = self.finite(ck.unwrap_or(0.0), &p.key(name))?;
+                }
+                Ok(ThrottleLaw::Poly { var, scale, c })
+            }
+            (Some(xs), Some(ts)) => {
+                if let Some((_, k)) = coefs
+                    .iter()
+                    .zip(["c0", "c1", "c2", "c3"])
+                    .find(|(c, _)| c.is_some())
+                {
+                    return Err(self.err(
+                        &p.key(k),
+                        "give a polynomial (c0..c3) or a table (values, throttle), not both",
+                    ));
+                }
+                self.increasing(xs, &p.key("values"))?;
+                self.check(
+                    ts.len() == xs.len(),
+                    &p.key("throttle"),
+                    &format!(
+                        "needs one throttle per value ({} values, {} throttles)",
+                        xs.len(),
+                        ts.len()
+                    ),
+                )?;
+                for (j, t) in ts.iter().enumerate() {
+                    self.check(
+                        t.is_finite() && (0.0..=1.0).contains(t),
+                        &p.key("throttle").index(j),
+                        "must be within [0, 1]",
+                    )?;
+                }
+                Ok(ThrottleLaw::Table(Table {
+                    axes: vec![Axis {
+                        var,
+                        breakpoints: xs.iter().map(|x| x / scale).collect(),
+                    }],
+                    data: ts.clone(),
+                    extrapolate: extrapolate(prog.extrapolate),
+                }))
+            }
+            (Some(_), None) => Err(self.err(
+                &p.key("throttle"),
+                "a table needs the throttle at each of its values",
+            )),
+            (None, Some(_)) => {
+                Err(self.err(&p.key("values"), "a table needs the values of its variable"))
+            }
+        }
     }
 
     fn poly(&self, f: &PolyFile, p: &KeyPath) -> Result<AnglePoly, InputError> {
@@ -569,16 +661,20 @@ impl Builder<'_> {
                     max_step_s,
                 },
             };
-            let throttle = match pf.throttle {
+            let throttle = match &pf.throttle {
+                Some(t) => self.throttle(t, &p.key("throttle"))?,
+                None => prev.map_or(ThrottleLaw::Constant(1.0), |pr| pr.throttle.clone()),
+            };
+            let min_throttle = match pf.min_throttle {
                 Some(t) => {
                     self.check(
                         (0.0..=1.0).contains(&t),
-                        &p.key("throttle"),
+                        &p.key("min_throttle"),
                         "must be within [0, 1]",
                     )?;
                     t
                 }
-                None => prev.map_or(1.0, |pr| pr.throttle),
+                None => prev.map_or(0.0, |pr| pr.min_throttle),
             };
             let max_sensed_acceleration_mps2 = match pf.max_sensed_acceleration_mps2 {
                 Some(a) => {
@@ -591,6 +687,81 @@ impl Builder<'_> {
                 }
                 None => prev.map_or(f64::INFINITY, |pr| pr.max_sensed_acceleration_mps2),
             };
+            let max_dynamic_pressure_pa = match pf.max_dynamic_pressure_pa {
+                Some(q) => {
+                    self.check(
+                        q > 0.0,
+                        &p.key("max_dynamic_pressure_pa"),
+                        "must be positive (inf = no limit)",
+                    )?;
+                    q
+                }
+                None => prev.map_or(f64::INFINITY, |pr| pr.max_dynamic_pressure_pa),
+            };
+            let n_engines = vehicles[vehicle].engines.len();
+            let engines = match &pf.engines {
+                Some(list) => {
+                    let ep = p.key("engines");
+                    let mut set: Vec<usize> = Vec::with_capacity(list.len());
+                    for (j, &e) in list.iter().enumerate() {
+                        if e < 0 || e as usize >= n_engines {
+                            return Err(self.err(
+                                &ep.index(j),
+                                format!(
+                                    "vehicle '{}' has no engine {e}: its engines are 0 to {}",
+                                    vehicles[vehicle].name,
+                                    n_engines as i64 - 1
+                                ),
+                            ));
+                        }
+                        if set.contains(&(e as usize)) {
+                            return Err(
+                                self.err(&ep.index(j), format!("engine {e} is listed twice"))
+                            );
+                        }
+                        set.push(e as usize);
+                    }
+                    set
+                }
+                // The same set while the vehicle stays, else all of its engines.
+                None => match prev {
+                    Some(pr) if !switched => pr.engines.clone(),
+                    _ => (0..n_engines).collect(),
+                },
+            };
+            let mut jettison = Vec::with_capacity(pf.jettison.len());
+            for (j, jf) in pf.jettison.iter().enumerate() {
+                let jp = p.key("jettison").index(j);
+                let mass_kg = self.positive(jf.mass_kg, &jp.key("mass_kg"))?;
+                if jettison.iter().any(|o: &Jettison| o.name == jf.name) {
+                    return Err(
+                        self.err(&jp.key("name"), format!("'{}' is dropped twice", jf.name))
+                    );
+                }
+                // What this vehicle has dropped since it was switched to.
+                let before: f64 = out
+                    .iter()
+                    .rev()
+                    .take_while(|o| o.vehicle == vehicle)
+                    .flat_map(|o| o.jettison.iter().map(|d| d.mass_kg))
+                    .chain(jettison.iter().map(|d: &Jettison| d.mass_kg))
+                    .sum();
+                let structure = vehicles[vehicle].structure_mass_kg;
+                if before + mass_kg >= structure {
+                    return Err(self.err(
+                        &jp.key("mass_kg"),
+                        format!(
+                            "dropping {mass_kg} kg would leave vehicle '{}' no structure: its structure (payload and what it carries included) is {structure} kg{}",
+                            vehicles[vehicle].name,
+                            if before > 0.0 { format!(", of which {before} kg are already dropped") } else { String::new() }
+                        ),
+                    ));
+                }
+                jettison.push(Jettison {
+                    name: jf.name.clone(),
+                    mass_kg,
+                });
+            }
             let max_duration_s = match pf.max_duration_s {
                 Some(d) => self.positive(d, &p.key("max_duration_s"))?,
                 None => prev.map_or(DEFAULT_MAX_DURATION_S, |pr| pr.max_duration_s),
@@ -618,7 +789,11 @@ impl Builder<'_> {
                 integrator,
                 step_s,
                 throttle,
+                min_throttle,
                 max_sensed_acceleration_mps2,
+                max_dynamic_pressure_pa,
+                engines,
+                jettison,
                 steering,
                 ends,
                 max_duration_s,
@@ -641,6 +816,14 @@ impl Builder<'_> {
             value,
             direction,
         })
+    }
+}
+
+/// A table's behaviour beyond its breakpoints.
+fn extrapolate(e: Option<ExtrapolateFile>) -> Extrapolate {
+    match e.unwrap_or_default() {
+        ExtrapolateFile::Clamp => Extrapolate::Clamp,
+        ExtrapolateFile::Linear => Extrapolate::Linear,
     }
 }
 

@@ -197,6 +197,8 @@ pub struct VehicleFile {
     /// Reference area of the coefficients.
     #[serde(default)]
     pub reference_area_m2: f64,
+    /// Nose radius for the stagnation-point heat flux (Sutton–Graves).
+    pub nose_radius_m: Option<f64>,
     /// `[[vehicle.engine]]` entries.
     #[serde(default, rename = "engine")]
     pub engines: Vec<EngineFile>,
@@ -241,13 +243,26 @@ pub struct AeroFile {
 }
 
 /// A coefficient: a number, or a table.
-#[derive(Clone, Debug, Deserialize, Serialize)]
+#[derive(Clone, Debug, Serialize)]
 #[serde(untagged)]
 pub enum CoeffFile {
     /// The same value everywhere.
     Constant(f64),
     /// A table of one to three axes.
     Table(TableFile),
+}
+
+impl<'de> Deserialize<'de> for CoeffFile {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        number_or_table(
+            d,
+            "a coefficient: a number, or a table { axes = [...], data = [...] }",
+        )
+        .map(|v| match v {
+            NumberOr::Number(x) => CoeffFile::Constant(x),
+            NumberOr::Table(t) => CoeffFile::Table(t),
+        })
+    }
 }
 
 /// A 1-, 2- or 3-D table: `data[i][j][k]` at `axes[0].values[i]`, ….
@@ -258,6 +273,8 @@ pub struct TableFile {
     pub axes: Vec<AxisFile>,
     /// Nested arrays, first axis outermost.
     pub data: toml::Value,
+    /// Beyond the breakpoints: `clamp` (the default) or `linear`.
+    pub extrapolate: Option<ExtrapolateFile>,
 }
 
 /// One table axis: a state variable (its key, e.g. `mach`, `alpha_deg`) and breakpoints in its unit.
@@ -298,10 +315,22 @@ pub struct PhaseFile {
     pub tolerance: Option<f64>,
     /// Largest dopri5 step.
     pub max_step_s: Option<f64>,
-    /// Throttle, 0 to 1.
-    pub throttle: Option<f64>,
+    /// Throttle, 0 to 1: a number, or a program (a polynomial or a
+    /// piecewise-linear table in a state variable).
+    pub throttle: Option<ThrottleFile>,
+    /// The least throttle the program and the autothrottles may give.
+    pub min_throttle: Option<f64>,
     /// Autothrottle: keep |sensed acceleration| at or below this (`inf` = off).
     pub max_sensed_acceleration_mps2: Option<f64>,
+    /// Autothrottle: hold the dynamic pressure at or below this (`inf` = off).
+    pub max_dynamic_pressure_pa: Option<f64>,
+    /// Which engines of the vehicle burn (indices into its `[[vehicle.engine]]`
+    /// list; default all).
+    pub engines: Option<Vec<i64>>,
+    /// Masses dropped at the phase's start (fairing, interstage, adapter),
+    /// from the current vehicle's structure.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub jettison: Vec<JettisonFile>,
     /// Longest the phase may run.
     pub max_duration_s: Option<f64>,
     /// Locate aerodynamic-table breakpoint crossings and autothrottle on/off
@@ -312,6 +341,107 @@ pub struct PhaseFile {
     pub steering: Option<SteeringFile>,
     /// End conditions (not inherited).
     pub end: Option<EndsFile>,
+}
+
+/// A throttle: a number, or a program in a state variable.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum ThrottleFile {
+    /// The same throttle throughout the phase.
+    Constant(f64),
+    /// A polynomial or a table.
+    Program(ThrottleProgramFile),
+}
+
+impl<'de> Deserialize<'de> for ThrottleFile {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        number_or_table(d, "a throttle: a number from 0 to 1, or a table { variable = ..., c0 = ... } or { variable = ..., values = [...], throttle = [...] }")
+            .map(|v| match v {
+                NumberOr::Number(x) => ThrottleFile::Constant(x),
+                NumberOr::Table(t) => ThrottleFile::Program(t),
+            })
+    }
+}
+
+/// A throttle program: `c0 + c1·y + c2·y² + c3·y³` in `variable` y (in its
+/// key's unit), or, with `values`, the piecewise-linear table through
+/// (`values[i]`, `throttle[i]`); either is clamped to [min_throttle, 1].
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThrottleProgramFile {
+    /// The independent variable (default `time_since_phase_s`).
+    #[serde(default = "default_poly_var")]
+    pub variable: String,
+    /// Constant term.
+    pub c0: Option<f64>,
+    /// Linear coefficient.
+    pub c1: Option<f64>,
+    /// Quadratic coefficient.
+    pub c2: Option<f64>,
+    /// Cubic coefficient.
+    pub c3: Option<f64>,
+    /// Table: breakpoints of the variable, increasing.
+    pub values: Option<Vec<f64>>,
+    /// Table: the throttle at each breakpoint.
+    pub throttle: Option<Vec<f64>>,
+    /// Table: beyond the breakpoints, `clamp` (default) or `linear`.
+    pub extrapolate: Option<ExtrapolateFile>,
+}
+
+/// What a table gives beyond its breakpoints.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExtrapolateFile {
+    /// The value at the nearest end.
+    #[default]
+    Clamp,
+    /// The end interval's line continued.
+    Linear,
+}
+
+/// A mass dropped at a phase's start.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct JettisonFile {
+    /// What is dropped (its name in reports and problem paths).
+    pub name: String,
+    /// Its mass.
+    pub mass_kg: f64,
+}
+
+/// A value that is a number or a table.
+pub(crate) enum NumberOr<T> {
+    Number(f64),
+    Table(T),
+}
+
+/// Reads a number (integer or float) or a table, saying `what` was expected
+/// otherwise (untagged enums say only that no variant matched).
+pub(crate) fn number_or_table<'de, D, T>(d: D, what: &'static str) -> Result<NumberOr<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    struct Visit<T>(&'static str, std::marker::PhantomData<T>);
+    impl<'de, T: Deserialize<'de>> serde::de::Visitor<'de> for Visit<T> {
+        type Value = NumberOr<T>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str(self.0)
+        }
+        fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Self::Value, E> {
+            Ok(NumberOr::Number(v))
+        }
+        fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Self::Value, E> {
+            Ok(NumberOr::Number(v as f64))
+        }
+        fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Self::Value, E> {
+            Ok(NumberOr::Number(v as f64))
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
+            T::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(NumberOr::Table)
+        }
+    }
+    d.deserialize_any(Visit(what, std::marker::PhantomData))
 }
 
 /// `[phase.steering]`: Euler angles (roll/yaw/pitch) or aerodynamic angles

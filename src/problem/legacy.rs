@@ -106,7 +106,11 @@ impl Ctx<'_> {
             .ok_or_else(|| self.err(format!("{key}.data"), "missing"))?;
         let data = toml::Value::try_from(data)
             .map_err(|e| self.err(format!("{key}.data"), e.to_string()))?;
-        Ok(Some(CoeffFile::Table(TableFile { axes, data })))
+        Ok(Some(CoeffFile::Table(TableFile {
+            axes,
+            data,
+            extrapolate: None,
+        })))
     }
 }
 
@@ -197,6 +201,7 @@ pub fn to_problem_file(name: &str, value: &Value) -> Result<ProblemFile, InputEr
                 reference_area_m2: c
                     .num(v.get("reference_area"), &vk("reference_area"))
                     .unwrap_or(0.0),
+                nose_radius_m: None,
                 engines,
                 aero,
             });

@@ -10,6 +10,7 @@ pub mod error;
 pub mod file;
 pub mod legacy;
 
+use crate::models::aero::Table;
 use crate::models::atmosphere::Atmosphere;
 use crate::models::planet::Planet;
 use crate::models::propulsion::Vehicle;
@@ -93,6 +94,48 @@ pub struct EndCondition {
     pub direction: Direction,
 }
 
+/// The commanded throttle of a phase, before the autothrottles.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ThrottleLaw {
+    /// The same throttle throughout.
+    Constant(f64),
+    /// c0 + c1·y + c2·y² + c3·y³, y the variable in its key's unit.
+    Poly {
+        /// The independent variable.
+        var: Var,
+        /// SI → key-unit factor of the variable.
+        scale: f64,
+        /// c0..c3.
+        c: [f64; 4],
+    },
+    /// Piecewise linear through the table's points.
+    Table(Table),
+}
+
+impl ThrottleLaw {
+    /// The table, when the law is one.
+    pub fn table(&self) -> Option<&Table> {
+        match self {
+            ThrottleLaw::Table(t) => Some(t),
+            _ => None,
+        }
+    }
+
+    /// Whether the law never gives any throttle (engines off).
+    pub fn is_off(&self) -> bool {
+        *self == ThrottleLaw::Constant(0.0)
+    }
+}
+
+/// A mass dropped at a phase's start.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Jettison {
+    /// What is dropped.
+    pub name: String,
+    /// Its mass.
+    pub mass_kg: f64,
+}
+
 /// One flight phase, with every inherited setting filled in.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Phase {
@@ -106,10 +149,18 @@ pub struct Phase {
     pub integrator: Integrator,
     /// RK4 step (first step for the adaptive integrator).
     pub step_s: f64,
-    /// Commanded throttle in [0, 1]; 0 means engines off.
-    pub throttle: f64,
+    /// Commanded throttle (in [0, 1] after clamping); constant 0 means engines off.
+    pub throttle: ThrottleLaw,
+    /// The least throttle the law and the autothrottles may give.
+    pub min_throttle: f64,
     /// Autothrottle limit on |sensed acceleration|; infinite = off.
     pub max_sensed_acceleration_mps2: f64,
+    /// Autothrottle limit on the dynamic pressure; infinite = off.
+    pub max_dynamic_pressure_pa: f64,
+    /// The vehicle's engines that burn (indices into its engine list).
+    pub engines: Vec<usize>,
+    /// Masses dropped at the phase's start.
+    pub jettison: Vec<Jettison>,
     /// Attitude commands.
     pub steering: Steering,
     /// The phase ends at the first of these.

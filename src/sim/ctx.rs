@@ -6,11 +6,12 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::orbit;
 use super::steering::{self, ResolvedPoly};
+use crate::models::aero::Axis;
 use crate::models::aero::bracket;
 use crate::models::atmosphere::{AtmState, Atmosphere};
 use crate::models::planet::Planet;
 use crate::models::propulsion::{PropulsionSet, Vehicle};
-use crate::problem::{Integrator, Wind};
+use crate::problem::{Integrator, ThrottleLaw, Wind};
 use crate::state::SteeringMode;
 use crate::state::{Level, N_VARS, Var};
 
@@ -34,32 +35,81 @@ pub struct Env {
 pub struct PhaseRt<'a> {
     /// The vehicle flying.
     pub vehicle: &'a Vehicle,
-    /// Its engines, pre-summed.
+    /// Its structure after the masses dropped so far.
+    pub structure_mass_kg: f64,
+    /// The engines that burn, pre-summed.
     pub propulsion: &'a PropulsionSet,
     /// Euler or aerodynamic steering.
     pub mode: SteeringMode,
     /// The three steering polynomials, c0 resolved.
     pub polys: [ResolvedPoly; 3],
     /// Commanded throttle.
-    pub throttle: f64,
-    /// Autothrottle limit (infinite: off).
+    pub throttle: &'a ThrottleLaw,
+    /// The least throttle the law and the autothrottles may give.
+    pub min_throttle: f64,
+    /// Autothrottle limit on the sensed acceleration (infinite: off).
     pub max_sensed_acceleration_mps2: f64,
-    /// Engines running (propellant left, throttle > 0).
+    /// Autothrottle limit on the dynamic pressure (infinite: off).
+    pub max_dynamic_pressure_pa: f64,
+    /// Engines running (propellant left, throttle not off).
     pub burning: bool,
     /// Time the phase began.
     pub t_start_s: f64,
     /// The phase's integrator.
     pub integrator: Integrator,
-    /// Hold the aerodynamic-table segments and the throttle mode below
-    /// (within a step); false only for the first evaluation of a phase.
+    /// Hold the table segments and the throttle modes below (within a
+    /// step); false only for the first evaluation of a phase.
     pub frozen: bool,
-    /// Segment of every aerodynamic-table axis (see `Coefficients::axes`).
+    /// Every table axis of the phase: the aerodynamic ones (see
+    /// `Coefficients::axes`), then the throttle table's.
+    pub axes: &'a [Axis],
+    /// How many of `axes` are aerodynamic.
+    pub n_aero_axes: usize,
+    /// Segment of every axis.
     pub segments: Vec<usize>,
     /// Per axis: the first axis with the same variable and breakpoints (the
     /// axis itself unless it duplicates an earlier one).
     pub axis_primary: &'a [usize],
-    /// Autothrottle holding the acceleration limit (else at the commanded throttle).
-    pub limiting: bool,
+    /// Which autothrottle holds its limit: [sensed acceleration, dynamic pressure].
+    pub limiting: [bool; 2],
+}
+
+/// The autothrottle limits, in the order of `PhaseRt::limiting`.
+pub const ACCELERATION_LIMIT: usize = 0;
+/// See [`ACCELERATION_LIMIT`].
+pub const DYNAMIC_PRESSURE_LIMIT: usize = 1;
+
+/// The dynamic-pressure autothrottle steers q toward its limit with this
+/// time constant (besides holding dq/dt at zero), so that what the
+/// integration and the geocentric climb rate leave does not drift.
+const Q_HOLD_TIME_S: f64 = 2.0;
+
+/// Sutton–Graves constant for Earth's air, kg^½/m (q = k·√(ρ/r_n)·V³ in W/m²).
+pub const SUTTON_GRAVES_EARTH: f64 = 1.7415e-4;
+
+/// The quadratures a run keeps besides its state: heat loads and the Δv
+/// budget, integrated by the trapezoid rule over the integration steps
+/// (their integrands never act back on the flight).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Quad;
+
+impl Quad {
+    /// How many.
+    pub const N: usize = 7;
+    /// ∫ ½ρV³ dt.
+    pub const FREE_MOLECULAR_HEAT: usize = 0;
+    /// ∫ stagnation heat flux dt.
+    pub const STAGNATION_HEAT: usize = 1;
+    /// ∫ throttle·ΣT_vac/m dt.
+    pub const IDEAL: usize = 2;
+    /// ∫ −g·v̂ dt.
+    pub const GRAVITY: usize = 3;
+    /// ∫ −A·v̂ dt (A the aerodynamic acceleration).
+    pub const DRAG: usize = 4;
+    /// ∫ |T|/m (1 − T̂·v̂) dt.
+    pub const STEERING: usize = 5;
+    /// ∫ (throttle·ΣT_vac − |T|)/m dt.
+    pub const BACK_PRESSURE: usize = 6;
 }
 
 /// Integrated state: position (3), velocity (3), propellant mass.
@@ -127,8 +177,14 @@ pub struct Ctx {
     pub sensed_body: Vector3<f64>,
     /// Total inertial acceleration.
     pub accel: Vector3<f64>,
-    /// Autothrottle switching function: positive when the mode should change.
-    pub throttle_switch: f64,
+    /// Autothrottle switching functions ([`ACCELERATION_LIMIT`],
+    /// [`DYNAMIC_PRESSURE_LIMIT`]): positive when the mode should change.
+    pub throttle_switch: [f64; 2],
+    /// The stagnation-point heat flux (NaN: no nose radius).
+    pub stagnation_heat_flux: f64,
+    /// The quadratures since launch, as of the point this context ended a
+    /// step at (see [`Quad`]).
+    pub quad: [f64; Quad::N],
     /// Highest level filled so far.
     level: Option<Level>,
     /// The planet's turn angle at the last time evaluated: (time, (sin, cos)).
@@ -302,6 +358,7 @@ impl Ctx {
         } else {
             None
         };
+        let n_aero = ph.n_aero_axes;
         let coeffs = {
             let me = &*self;
             // The usual table axes without the catalogue's dispatch.
@@ -312,32 +369,26 @@ impl Ctx {
                 Var::DynamicPressure => me.q_pa,
                 _ => me.value(var, env),
             };
-            veh.aero.body(self.alpha_sin_cos, value_of, segments)
+            veh.aero
+                .body(self.alpha_sin_cos, value_of, segments.map(|s| &s[..n_aero]))
         };
         self.coeffs = coeffs;
         let qs = self.q_pa * veh.reference_area_m2;
         self.aero_body_n = Vector3::new(-coeffs[0] * qs, coeffs[2] * qs, -coeffs[1] * qs);
-        self.throttle_switch = 0.0;
+        self.throttle_switch = [0.0; 2];
         if ph.burning {
-            let (p, m, a_max) = (
-                self.atm.pressure_pa,
-                self.mass_kg,
-                ph.max_sensed_acceleration_mps2,
-            );
-            let prop = ph.propulsion;
-            let eta = if !a_max.is_finite() {
-                ph.throttle
-            } else if !ph.frozen {
-                prop.limited_throttle(ph.throttle, a_max, &self.aero_body_n, p, m)
-            } else if ph.limiting {
-                let eta = prop.throttle_at_limit(a_max, &self.aero_body_n, p, m);
-                self.throttle_switch = eta - ph.throttle;
-                eta
+            let eta_c = self.commanded_throttle(env, ph);
+            let eta = if ph.max_dynamic_pressure_pa.is_finite() {
+                self.throttle_with_q_limit(env, ph, eta_c)
             } else {
-                self.throttle_switch = prop.onset(ph.throttle, a_max, &self.aero_body_n, p, m);
-                ph.throttle
+                self.throttle_with_acceleration_limit(ph, eta_c)
             };
-            let th = prop.thrust(eta, p);
+            let eta = if ph.min_throttle > 0.0 {
+                eta.max(ph.min_throttle)
+            } else {
+                eta
+            };
+            let th = ph.propulsion.thrust(eta, self.atm.pressure_pa);
             self.throttle = th.throttle;
             self.thrust_body_n = th.thrust_body_n;
             self.mass_flow_kgps = th.mass_flow_kgps;
@@ -346,15 +397,198 @@ impl Ctx {
             self.thrust_body_n = Vector3::zeros();
             self.mass_flow_kgps = 0.0;
         }
+        self.stagnation_heat_flux = match veh.nose_radius_m {
+            Some(r) => {
+                SUTTON_GRAVES_EARTH * (self.atm.density_kgpm3 / r).sqrt() * self.airspeed.powi(3)
+            }
+            None => f64::NAN,
+        };
         self.sensed_body = (self.thrust_body_n + self.aero_body_n) / self.mass_kg;
         self.accel = self.body.transpose() * self.sensed_body + self.gravity;
         self.level = Some(Level::Force);
     }
 
+    /// The phase's throttle law at this instant (the table in its held
+    /// segment within a step), clamped to [min_throttle, 1].
+    #[inline]
+    pub fn commanded_throttle(&self, env: &Env, ph: &PhaseRt) -> f64 {
+        if let ThrottleLaw::Constant(x) = ph.throttle {
+            return *x;
+        }
+        self.throttle_program(env, ph)
+    }
+
+    /// [`Ctx::commanded_throttle`] of a polynomial or a table.
+    #[inline(never)]
+    fn throttle_program(&self, env: &Env, ph: &PhaseRt) -> f64 {
+        let eta = match ph.throttle {
+            ThrottleLaw::Constant(x) => return *x,
+            ThrottleLaw::Poly { var, scale, c } => {
+                let y = self.value(*var, env) * scale;
+                c[0] + y * (c[1] + y * (c[2] + y * c[3]))
+            }
+            ThrottleLaw::Table(t) => {
+                let segments = ph.frozen.then(|| &ph.segments[ph.n_aero_axes..]);
+                t.eval_in(|v| self.value(v, env), segments)
+            }
+        };
+        eta.clamp(ph.min_throttle, 1.0)
+    }
+
+    /// The throttle under the sensed-acceleration limit alone (the
+    /// commanded one when it is off), and its switching function.
+    #[inline]
+    fn throttle_with_acceleration_limit(&mut self, ph: &PhaseRt, eta_c: f64) -> f64 {
+        let (p, m, a_max) = (
+            self.atm.pressure_pa,
+            self.mass_kg,
+            ph.max_sensed_acceleration_mps2,
+        );
+        let prop = ph.propulsion;
+        if !a_max.is_finite() {
+            eta_c
+        } else if !ph.frozen {
+            prop.limited_throttle(eta_c, a_max, &self.aero_body_n, p, m)
+        } else if ph.limiting[ACCELERATION_LIMIT] {
+            let eta = prop.throttle_at_limit(a_max, &self.aero_body_n, p, m);
+            self.throttle_switch[ACCELERATION_LIMIT] = eta - eta_c;
+            eta
+        } else {
+            self.throttle_switch[ACCELERATION_LIMIT] =
+                prop.onset(eta_c, a_max, &self.aero_body_n, p, m);
+            eta_c
+        }
+    }
+
+    /// The throttle with the dynamic-pressure limit on (and the
+    /// acceleration limit, when it is on too: the tighter wins), and both
+    /// switching functions. A limit switches on when its quantity reaches
+    /// it and off when the throttle it asks for exceeds what the command
+    /// and the other limit give.
+    fn throttle_with_q_limit(&mut self, env: &Env, ph: &PhaseRt, eta_c: f64) -> f64 {
+        let (p, m, a_max) = (
+            self.atm.pressure_pa,
+            self.mass_kg,
+            ph.max_sensed_acceleration_mps2,
+        );
+        let q_max = ph.max_dynamic_pressure_pa;
+        let prop = ph.propulsion;
+        let eta_q = self.throttle_holding_q(env, ph, q_max, eta_c);
+        let accel_on = a_max.is_finite();
+        if !ph.frozen {
+            let a = if accel_on {
+                prop.limited_throttle(eta_c, a_max, &self.aero_body_n, p, m)
+            } else {
+                eta_c
+            };
+            return if self.q_pa > q_max { a.min(eta_q) } else { a };
+        }
+        let [lim_a, lim_q] = ph.limiting;
+        let eta_a = if accel_on && lim_a {
+            prop.throttle_at_limit(a_max, &self.aero_body_n, p, m)
+        } else {
+            eta_c
+        };
+        // What each limit is measured against: the command, and the other
+        // limit where it holds.
+        let ref_a = if lim_q { eta_c.min(eta_q) } else { eta_c };
+        let ref_q = if lim_a { eta_c.min(eta_a) } else { eta_c };
+        if accel_on {
+            self.throttle_switch[ACCELERATION_LIMIT] = if lim_a {
+                eta_a - ref_a
+            } else {
+                prop.onset(ref_a, a_max, &self.aero_body_n, p, m)
+            };
+        }
+        self.throttle_switch[DYNAMIC_PRESSURE_LIMIT] = if lim_q {
+            eta_q - ref_q
+        } else {
+            self.q_pa - q_max
+        };
+        match (lim_a, lim_q) {
+            (false, false) => eta_c,
+            (true, false) => eta_a,
+            (false, true) => eta_q,
+            (true, true) => eta_a.min(eta_q),
+        }
+    }
+
+    /// The throttle at which dq/dt = −(q − q_max)/τ: the dynamic pressure
+    /// held at its limit. dq/dt = ½ρ'ḣ|v_a|² + ρ v_a·(a − ω × (v + w)) is
+    /// linear in the throttle through the acceleration a; ḣ is taken
+    /// geocentric and the wind as turning with the planet (what they leave
+    /// out, τ takes up). `fallback` where the thrust cannot change q.
+    fn throttle_holding_q(&self, env: &Env, ph: &PhaseRt, q_max: f64, fallback: f64) -> f64 {
+        let rho = self.atm.density_kgpm3;
+        if rho.is_nan() || rho <= 0.0 {
+            return fallback;
+        }
+        let prop = ph.propulsion;
+        let m = self.mass_kg;
+        let bt = self.body.transpose();
+        let omega = env.planet.omega();
+        let wind = self.v_rel - self.v_air;
+        let a0 = self.gravity
+            + bt * ((self.aero_body_n - prop.exit_body_m2() * self.atm.pressure_pa) / m);
+        let a1 = bt * (prop.vac_body_n() / m);
+        let h_dot = self.v_rel.dot(&self.up());
+        let drho = env.atmosphere.density_gradient(self.altitude_m);
+        let turn = omega.cross(&(self.v + wind));
+        let c0 =
+            0.5 * drho * h_dot * self.airspeed * self.airspeed + rho * self.v_air.dot(&(a0 - turn));
+        let c1 = rho * self.v_air.dot(&a1);
+        if c1.is_nan() || c1 <= 0.0 {
+            return fallback;
+        }
+        let goal = -(self.q_pa - q_max) / Q_HOLD_TIME_S;
+        ((goal - c0) / c1).max(0.0)
+    }
+
+    /// ½ρV³ (V the airspeed).
+    fn free_molecular_heat_flux(&self) -> f64 {
+        0.5 * self.atm.density_kgpm3 * self.airspeed * self.airspeed * self.airspeed
+    }
+
+    /// |v| − √(μ/r).
+    fn circular_speed_error(&self, env: &Env) -> f64 {
+        self.v.norm() - (env.planet.mu_m3ps2 / self.r.norm()).sqrt()
+    }
+
+    /// The integrands of the quadratures (see [`Quad`]) at this instant
+    /// (forces evaluated).
+    pub fn integrands(&self, ph: &PhaseRt) -> [f64; Quad::N] {
+        let m = self.mass_kg;
+        let speed = self.v.norm();
+        let v_hat = if speed > 0.0 {
+            self.v / speed
+        } else {
+            Vector3::zeros()
+        };
+        let thrust = self.thrust_body_n.norm();
+        let ideal = if self.mass_flow_kgps > 0.0 {
+            self.throttle * ph.propulsion.vac_total_n() / m
+        } else {
+            0.0
+        };
+        // The velocity's direction in body axes, for both forces.
+        let v_body = self.body * v_hat;
+        let thrust_along = self.thrust_body_n.dot(&v_body);
+        let aero_along = self.aero_body_n.dot(&v_body);
+        [
+            self.free_molecular_heat_flux(),
+            self.stagnation_heat_flux,
+            ideal,
+            -self.gravity.dot(&v_hat),
+            -aero_along / m,
+            (thrust - thrust_along) / m,
+            ideal - thrust / m,
+        ]
+    }
+
     /// Full evaluation; returns dy/dt.
     #[inline]
     pub fn eval(&mut self, env: &Env, ph: &PhaseRt, t: f64, t_phase: f64, y: &Y) -> Y {
-        self.kinematics(env, ph.vehicle.structure_mass_kg, t, t_phase, y);
+        self.kinematics(env, ph.structure_mass_kg, t, t_phase, y);
         self.attitude(env, ph);
         self.forces(env, ph);
         [
@@ -441,6 +675,8 @@ impl Ctx {
             Var::SpeedOfSound => self.atm.speed_of_sound_mps,
             Var::Mach => self.mach,
             Var::DynamicPressure => self.q_pa,
+            Var::HeatFluxFreeMolecular => self.free_molecular_heat_flux(),
+            Var::HeatFluxStagnation => self.stagnation_heat_flux,
             Var::SemiMajorAxis => orbit().semi_major_axis_m,
             Var::Eccentricity => orbit().eccentricity,
             Var::Inclination => orbit().inclination_rad,
@@ -450,6 +686,8 @@ impl Ctx {
             Var::ApogeeAltitude => orbit().apoapsis_radius_m - env.planet.equatorial_radius_m,
             Var::PerigeeAltitude => orbit().periapsis_radius_m - env.planet.equatorial_radius_m,
             Var::SpecificEnergy => orbit().energy_jpkg,
+            Var::AngularMomentum => self.r.cross(&self.v).norm(),
+            Var::CircularSpeedError => self.circular_speed_error(env),
             Var::ImpactLatitude => self.impact_point(env)[0],
             Var::ImpactLongitude => self.impact_point(env)[1],
             Var::ImpactDownrange => self.impact_point(env)[2],
@@ -478,6 +716,13 @@ impl Ctx {
             Var::SensedBodyX => self.sensed_body.x,
             Var::SensedBodyY => self.sensed_body.y,
             Var::SensedBodyZ => self.sensed_body.z,
+            Var::HeatLoadFreeMolecular => self.quad[Quad::FREE_MOLECULAR_HEAT],
+            Var::HeatLoad => self.quad[Quad::STAGNATION_HEAT],
+            Var::IdealDeltaV => self.quad[Quad::IDEAL],
+            Var::GravityLoss => self.quad[Quad::GRAVITY],
+            Var::DragLoss => self.quad[Quad::DRAG],
+            Var::SteeringLoss => self.quad[Quad::STEERING],
+            Var::BackPressureLoss => self.quad[Quad::BACK_PRESSURE],
         }
     }
 

@@ -20,8 +20,8 @@ pub(super) enum EvKind {
     TimeLimit,
     /// A table axis leaving its held segment (index into `Coefficients::axes`).
     Segment(usize),
-    /// The autothrottle switching on or off.
-    Throttle,
+    /// Autothrottle `k` (see `ctx::ACCELERATION_LIMIT`) switching on or off.
+    Throttle(usize),
 }
 
 /// An event: a variable reaching a target value (SI; time-like targets are

@@ -99,9 +99,12 @@ fn stage_sum<const S: usize>(a: &[f64; S], k: &[Y; S], upto: usize, i: usize) ->
 }
 
 impl Simulator {
-    /// One step of exactly `h` by `tab` from `cur`, ending at `t_land` when
-    /// given (a time event landed on exactly). Returns the end point (its
-    /// derivative evaluated) and the stages' derivatives.
+    /// One step of exactly `h` by `tab` from `cur` into `out`, ending at
+    /// `t_land` when given (a time event landed on exactly). The stages are
+    /// evaluated in `out`'s context, whose every field they overwrite (its
+    /// caches are keyed by what they hold, so any earlier point's will do):
+    /// no context is copied. Returns the stages' derivatives.
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn rk_step<const S: usize>(
         &self,
@@ -110,9 +113,10 @@ impl Simulator {
         cur: &Point,
         h: f64,
         t_land: Option<f64>,
+        out: &mut Point,
         run: &mut Run,
-    ) -> (Point, [Y; S]) {
-        let mut c = cur.ctx.clone();
+    ) -> [Y; S] {
+        let c = &mut out.ctx;
         let mut k = [[0.0f64; 7]; S];
         k[0] = cur.f;
         for s in 1..S {
@@ -129,7 +133,22 @@ impl Simulator {
         let y1: Y = std::array::from_fn(|i| {
             cur.y[i] + h / tab.b_divisor * (0..S).map(|j| tab.b[j] * k[j][i]).sum::<f64>()
         });
-        (self.end_point(ph, cur, h, t_land, y1, c, run), k)
+        self.end_point(ph, cur, h, t_land, y1, out, run);
+        k
+    }
+
+    /// A classical RK4 step of exactly `h` into `out`.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn rk4_into(
+        &self,
+        ph: &PhaseRt,
+        cur: &Point,
+        h: f64,
+        t_land: Option<f64>,
+        out: &mut Point,
+        run: &mut Run,
+    ) {
+        self.rk_step(&RK4, ph, cur, h, t_land, out, run);
     }
 
     /// A classical RK4 step of exactly `h`.
@@ -141,36 +160,40 @@ impl Simulator {
         t_land: Option<f64>,
         run: &mut Run,
     ) -> Point {
-        self.rk_step(&RK4, ph, cur, h, t_land, run).0
+        let mut out = cur.clone();
+        self.rk4_into(ph, cur, h, t_land, &mut out, run);
+        out
     }
 
-    /// A Dormand–Prince 5(4) step of exactly `h`: the fifth-order point and
-    /// the scaled error norm (≤ 1 accepts).
-    fn dopri5(
+    /// A Dormand–Prince 5(4) step of exactly `h` into `out` (the
+    /// fifth-order point); returns the scaled error norm (≤ 1 accepts).
+    #[allow(clippy::too_many_arguments)]
+    fn dopri5_into(
         &self,
         ph: &PhaseRt,
         cur: &Point,
         h: f64,
         t_land: Option<f64>,
         rel_tol: f64,
+        out: &mut Point,
         run: &mut Run,
-    ) -> (Point, f64) {
-        let (p, k) = self.rk_step(&DOPRI5, ph, cur, h, t_land, run);
-        let err = match DOPRI5.e {
+    ) -> f64 {
+        let k = self.rk_step(&DOPRI5, ph, cur, h, t_land, out, run);
+        match DOPRI5.e {
             Some((e, e_end)) => {
                 let err: Y = std::array::from_fn(|i| {
-                    h * ((0..6).map(|j| e[j] * k[j][i]).sum::<f64>() + e_end * p.f[i])
+                    h * ((0..6).map(|j| e[j] * k[j][i]).sum::<f64>() + e_end * out.f[i])
                 });
-                error_norm(&err, &cur.y, rel_tol, ph.vehicle.structure_mass_kg)
+                error_norm(&err, &cur.y, rel_tol, ph.structure_mass_kg)
             }
             None => 0.0,
-        };
-        (p, err)
+        }
     }
 
-    /// The point reached at the end of a step, evaluated in the scratch
-    /// context of the step's stages (`ctx`, every field overwritten).
+    /// The end of a step at `y`, evaluated in `out`'s context (the step's
+    /// stages were evaluated there), with the quadratures carried on.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn end_point(
         &self,
         ph: &PhaseRt,
@@ -178,14 +201,39 @@ impl Simulator {
         h: f64,
         t_land: Option<f64>,
         y: Y,
-        mut ctx: super::ctx::Ctx,
+        out: &mut Point,
         run: &mut Run,
-    ) -> Point {
+    ) {
         let t = t_land.unwrap_or(cur.t + h);
         let tp = t - ph.t_start_s;
-        let f = ctx.eval(&self.env, ph, t, tp, &y);
+        out.f = out.ctx.eval(&self.env, ph, t, tp, &y);
         run.evaluations += 1;
-        Point { t, tp, y, f, ctx }
+        out.integ = out.ctx.integrands(ph);
+        let half = 0.5 * (t - cur.t);
+        out.ctx.quad =
+            std::array::from_fn(|i| cur.ctx.quad[i] + half * (cur.integ[i] + out.integ[i]));
+        out.t = t;
+        out.tp = tp;
+        out.y = y;
+    }
+
+    /// One step of exactly `h` with the phase's integrator (no error
+    /// control) into `out`.
+    pub(super) fn fixed_step_into(
+        &self,
+        ph: &PhaseRt,
+        cur: &Point,
+        h: f64,
+        t_land: Option<f64>,
+        out: &mut Point,
+        run: &mut Run,
+    ) {
+        match ph.integrator {
+            Integrator::Rk4 => self.rk4_into(ph, cur, h, t_land, out, run),
+            Integrator::DormandPrince { rel_tol, .. } => {
+                self.dopri5_into(ph, cur, h, t_land, rel_tol, out, run);
+            }
+        }
     }
 
     /// One step of exactly `h` with the phase's integrator (no error control).
@@ -197,27 +245,29 @@ impl Simulator {
         t_land: Option<f64>,
         run: &mut Run,
     ) -> Point {
-        match ph.integrator {
-            Integrator::Rk4 => self.rk4(ph, cur, h, t_land, run),
-            Integrator::DormandPrince { rel_tol, .. } => {
-                self.dopri5(ph, cur, h, t_land, rel_tol, run).0
-            }
-        }
+        let mut out = cur.clone();
+        self.fixed_step_into(ph, cur, h, t_land, &mut out, run);
+        out
     }
 
     /// One accepted step of at most `h` (the adaptive integrator may take
-    /// less). Returns the new point, the step taken and the suggested next step.
-    pub(super) fn step(
+    /// less) into `out`. Returns the step taken and the suggested next step.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn step_into(
         &self,
         ph: &PhaseRt,
         cur: &Point,
         h: f64,
         t_land: Option<f64>,
         phase: &Phase,
+        out: &mut Point,
         run: &mut Run,
-    ) -> Result<(Point, f64, f64), SimError> {
+    ) -> Result<(f64, f64), SimError> {
         match ph.integrator {
-            Integrator::Rk4 => Ok((self.rk4(ph, cur, h, t_land, run), h, phase.step_s)),
+            Integrator::Rk4 => {
+                self.rk4_into(ph, cur, h, t_land, out, run);
+                Ok((h, phase.step_s))
+            }
             Integrator::DormandPrince {
                 rel_tol,
                 max_step_s,
@@ -226,14 +276,14 @@ impl Simulator {
                 let mut land =
                     t_land.filter(|tl| (tl - cur.t - h).abs() <= 1e-12 * tl.abs().max(1.0));
                 loop {
-                    let (p, err) = self.dopri5(ph, cur, h, land, rel_tol, run);
+                    let err = self.dopri5_into(ph, cur, h, land, rel_tol, out, run);
                     let factor = if err > 0.0 {
                         (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
                     } else {
                         5.0
                     };
                     if err <= 1.0 {
-                        return Ok((p, h, (h * factor).min(max_step_s)));
+                        return Ok((h, (h * factor).min(max_step_s)));
                     }
                     h *= factor.min(0.9);
                     land = None;

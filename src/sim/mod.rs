@@ -32,9 +32,10 @@ mod switches;
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::models::aero::Axis;
 use crate::models::propulsion::PropulsionSet;
 use crate::problem::Problem;
-use ctx::{Ctx, Env, PhaseRt, Y};
+use ctx::{Ctx, Env, PhaseRt, Quad, Y};
 use steering::ResolvedPoly;
 
 pub use reuse::{Kept, PhaseStart};
@@ -48,12 +49,26 @@ pub use run::{
 pub struct Simulator {
     problem: Problem,
     env: Env,
-    propulsion: Vec<PropulsionSet>,
-    /// Per vehicle, per table axis: the first axis with the same variable and
-    /// breakpoints (its segment always equals that one's, so only the first
-    /// is watched for switches).
-    axis_primary: Vec<Vec<usize>>,
+    /// Per phase: what the loop needs of it, resolved once.
+    setups: Vec<PhaseSetup>,
     y0: Y,
+}
+
+/// What a phase flies with, resolved when the simulator is compiled.
+#[derive(Clone, Debug)]
+struct PhaseSetup {
+    /// The engines that burn, pre-summed.
+    propulsion: PropulsionSet,
+    /// Every table axis of the phase: the vehicle's aerodynamic axes, then
+    /// the throttle table's.
+    axes: Vec<Axis>,
+    /// How many of `axes` are aerodynamic.
+    n_aero_axes: usize,
+    /// Per axis: the first axis with the same variable and breakpoints (its
+    /// segment always equals that one's, so only the first is watched).
+    axis_primary: Vec<usize>,
+    /// The vehicle's structure after the masses dropped so far.
+    structure_mass_kg: f64,
 }
 
 /// Integration state at one instant.
@@ -63,6 +78,9 @@ struct Point {
     tp: f64,
     y: Y,
     f: Y,
+    /// The quadratures' integrands here (for the next step's trapezoid).
+    integ: [f64; Quad::N],
+    /// Every quantity of the instant; `ctx.quad` the quadratures up to here.
     ctx: Ctx,
 }
 
@@ -94,21 +112,34 @@ impl Simulator {
             launch_axes,
             launch_site_unit: r0 / r0.norm(),
         };
-        let propulsion = problem
-            .vehicles
-            .iter()
-            .map(|v| PropulsionSet::new(&v.engines))
-            .collect();
-        let axis_primary = problem
-            .vehicles
-            .iter()
-            .map(|v| {
-                let axes: Vec<_> = v.aero.axes().collect();
-                (0..axes.len())
-                    .map(|k| axes.iter().position(|a| *a == axes[k]).unwrap_or(k))
-                    .collect()
-            })
-            .collect();
+        let mut setups: Vec<PhaseSetup> = Vec::with_capacity(problem.phases.len());
+        for (i, ph) in problem.phases.iter().enumerate() {
+            let v = &problem.vehicles[ph.vehicle];
+            let engines: Vec<_> = ph.engines.iter().map(|&e| v.engines[e].clone()).collect();
+            let mut axes: Vec<Axis> = v.aero.axes().cloned().collect();
+            let n_aero_axes = axes.len();
+            if let Some(t) = ph.throttle.table() {
+                axes.extend(t.axes.iter().cloned());
+            }
+            let axis_primary = (0..axes.len())
+                .map(|k| axes.iter().position(|a| *a == axes[k]).unwrap_or(k))
+                .collect();
+            // Masses dropped by this vehicle since it was switched to.
+            let same_vehicle = problem.phases[..=i]
+                .iter()
+                .rev()
+                .take_while(|p| p.vehicle == ph.vehicle);
+            let dropped: f64 = same_vehicle
+                .flat_map(|p| p.jettison.iter().map(|j| j.mass_kg))
+                .sum();
+            setups.push(PhaseSetup {
+                propulsion: PropulsionSet::new(&engines),
+                axes,
+                n_aero_axes,
+                axis_primary,
+                structure_mass_kg: v.structure_mass_kg - dropped,
+            });
+        }
         let prop0 = problem
             .phases
             .first()
@@ -118,8 +149,7 @@ impl Simulator {
         Simulator {
             problem,
             env,
-            propulsion,
-            axis_primary,
+            setups,
             y0,
         }
     }
@@ -166,12 +196,13 @@ impl Simulator {
                 });
             }
             let vehicle = &self.problem.vehicles[phase.vehicle];
+            let setup = &self.setups[pi];
             if pi == 0 || phase.reload_propellant {
                 y[6] = vehicle.propellant_mass_kg;
             }
             // Resolve c0 of each angle for continuity with the previous phase.
             let mut k = Ctx::default();
-            k.kinematics(&self.env, vehicle.structure_mass_kg, t, 0.0, &y);
+            k.kinematics(&self.env, setup.structure_mass_kg, t, 0.0, &y);
             let prev_angles = match (&prev, phase.steering.mode) {
                 (None, _) => [0.0; 3],
                 (Some(p), crate::state::SteeringMode::Euler) => p.euler,
@@ -193,23 +224,29 @@ impl Simulator {
                     c: [c0, a.c[0], a.c[1], a.c[2]],
                 }
             });
-            let propulsion = &self.propulsion[phase.vehicle];
+            let propulsion = &setup.propulsion;
             let ph = PhaseRt {
                 vehicle,
+                structure_mass_kg: setup.structure_mass_kg,
                 propulsion,
                 mode: phase.steering.mode,
                 polys,
-                throttle: phase.throttle,
+                throttle: &phase.throttle,
+                min_throttle: phase.min_throttle,
                 max_sensed_acceleration_mps2: phase.max_sensed_acceleration_mps2,
-                burning: propulsion.has_engines() && y[6] > 0.0 && phase.throttle > 0.0,
+                max_dynamic_pressure_pa: phase.max_dynamic_pressure_pa,
+                burning: propulsion.has_engines() && y[6] > 0.0 && !phase.throttle.is_off(),
                 t_start_s: t,
                 integrator: phase.integrator,
                 frozen: false,
-                segments: vec![0; vehicle.aero.axes().count()],
-                axis_primary: &self.axis_primary[phase.vehicle],
-                limiting: false,
+                axes: &setup.axes,
+                n_aero_axes: setup.n_aero_axes,
+                segments: vec![0; setup.axes.len()],
+                axis_primary: &setup.axis_primary,
+                limiting: [false; 2],
             };
-            let (outcome, end) = self.fly_phase(pi, ph, t, y, &mut run, opts)?;
+            let quad0 = prev.as_ref().map_or([0.0; Quad::N], |c| c.quad);
+            let (outcome, end) = self.fly_phase(pi, ph, (t, y, quad0), &mut run, opts)?;
             t = end.t;
             y = end.y;
             prev = Some(end.ctx);

@@ -4,7 +4,7 @@
 //! (see [`super::events`]) and either ends the phase, switches a held mode
 //! (see [`super::switches`]) or shuts the engines down at burnout.
 
-use super::ctx::{Ctx, PhaseRt, Y};
+use super::ctx::{Ctx, PhaseRt, Quad, Y};
 use super::events::{Ev, EvKind, crossed, is_time, locate, quadratic_root};
 use super::switches::{AxisHistory, Split};
 use super::{
@@ -70,8 +70,8 @@ impl Simulator {
     /// Event function; time-like events compare absolute times, so that a
     /// step landed on the event time gives exactly zero.
     pub(super) fn g(&self, ev: &Ev, p: &Point) -> f64 {
-        if ev.kind == EvKind::Throttle {
-            return p.ctx.throttle_switch;
+        if let EvKind::Throttle(k) = ev.kind {
+            return p.ctx.throttle_switch[k];
         }
         match ev.var {
             Var::Time | Var::TimeSincePhase => p.t - ev.target,
@@ -92,7 +92,7 @@ impl Simulator {
         g1: f64,
         run: &mut Run,
     ) -> (Point, f64) {
-        let switch = matches!(ev.kind, EvKind::Segment(_) | EvKind::Throttle);
+        let switch = matches!(ev.kind, EvKind::Segment(_) | EvKind::Throttle(_));
         let probe = |h: f64| {
             let p = self.fixed_step(ph, cur, h, None, run);
             (self.g(ev, &p), p)
@@ -137,14 +137,13 @@ impl Simulator {
         &'s self,
         pi: usize,
         ph: PhaseRt<'s>,
-        t0: f64,
-        y0: Y,
+        start: (f64, Y, [f64; Quad::N]),
         run: &mut Run,
         opts: RunOptions,
     ) -> Result<(PhaseOutcome, Point), SimError> {
-        let mut r = PhaseRunner::start(self, pi, ph, t0, y0, run, opts)?;
+        let mut r = PhaseRunner::start(self, pi, ph, start, run, opts)?;
         if let Some(j) = r.met_at_start() {
-            let (reason, p) = (r.end_condition(j), r.cur.clone());
+            let (reason, p) = (r.end_condition(j), (*r.cur).clone());
             return Ok(r.finish(reason, p));
         }
         loop {
@@ -168,7 +167,10 @@ struct PhaseRunner<'s, 'r> {
     run: &'r mut Run,
     record: bool,
     t0: f64,
-    cur: Point,
+    /// The current point, and the buffer the next step is flown into:
+    /// accepting a step swaps the two, so the loop copies no point.
+    cur: Box<Point>,
+    next: Box<Point>,
     evs: Vec<Ev>,
     /// Each event's function at `cur`.
     g_cur: Vec<f64>,
@@ -196,8 +198,7 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
         sim: &'s Simulator,
         pi: usize,
         mut ph: PhaseRt<'s>,
-        t0: f64,
-        y0: Y,
+        (t0, y0, quad0): (f64, Y, [f64; Quad::N]),
         run: &'r mut Run,
         opts: RunOptions,
     ) -> Result<Self, SimError> {
@@ -205,11 +206,13 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
         let mut ctx = Ctx::default();
         ph.frozen = false;
         let f = ctx.eval(&sim.env, &ph, t0, 0.0, &y0);
+        ctx.quad = quad0;
         let mut cur = Point {
             t: t0,
             tp: 0.0,
             y: y0,
             f,
+            integ: [0.0; Quad::N],
             ctx,
         };
         run.evaluations += 1;
@@ -218,6 +221,7 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             cur.f = cur.ctx.eval(&sim.env, &ph, t0, 0.0, &y0);
             run.evaluations += 1;
         }
+        cur.integ = cur.ctx.integrands(&ph);
         sim.check(&phase.name, &cur)?;
         if opts.record {
             run.trajectory.push(TrajectoryPoint {
@@ -238,7 +242,8 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             run,
             record: opts.record,
             t0,
-            cur,
+            next: Box::new(cur.clone()),
+            cur: Box::new(cur),
             evs,
             g_cur,
             pending: Vec::with_capacity(axes + 1),
@@ -310,7 +315,15 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
     #[inline(always)]
     fn move_to(&mut self, p: Point, h_suggest: f64) {
         self.prev.remember(self.sim, &self.ph, &self.cur);
-        self.cur = p;
+        *self.cur = p;
+        self.h_next = h_suggest;
+    }
+
+    /// Makes the step just flown (`next`) the current point.
+    #[inline(always)]
+    fn move_to_next(&mut self, h_suggest: f64) {
+        self.prev.remember(self.sim, &self.ph, &self.cur);
+        std::mem::swap(&mut self.cur, &mut self.next);
         self.h_next = h_suggest;
     }
 
@@ -325,22 +338,28 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             });
         }
         let (h, t_land) = self.step_length();
-        let (next, h_used, h_suggest) = self
-            .sim
-            .step(&self.ph, &self.cur, h, t_land, self.phase, self.run)?;
-        self.sim.check(&self.phase.name, &next)?;
+        let (h_used, h_suggest) = self.sim.step_into(
+            &self.ph,
+            &self.cur,
+            h,
+            t_land,
+            self.phase,
+            &mut self.next,
+            self.run,
+        )?;
+        self.sim.check(&self.phase.name, &self.next)?;
         if self.phase.locate_switches {
-            self.sim.switches(&self.ph, &next, &mut self.pending);
+            self.sim.switches(&self.ph, &self.next, &mut self.pending);
         }
         if self.switch_at_once() {
             return Ok(None);
         }
-        match self.earliest_crossing(&next, h_used) {
+        match self.earliest_crossing(h_used) {
             None => {
-                self.advance(next, h_suggest);
+                self.advance(h_suggest);
                 Ok(None)
             }
-            Some((hit, p, _)) => self.at_crossing(hit, p, &next, h_suggest),
+            Some((hit, p, _)) => self.at_crossing(hit, p, h_suggest),
         }
     }
 
@@ -401,6 +420,7 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
         }
         let c = &mut self.cur;
         c.f = c.ctx.eval(&self.sim.env, &self.ph, c.t, c.tp, &c.y);
+        c.integ = c.ctx.integrands(&self.ph);
         self.run.evaluations += 1;
         self.set_g_cur(None);
         true
@@ -410,8 +430,8 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
     /// `cur → next` (`h_used`), located: the event, the point just past it
     /// and its step length.
     #[inline(always)]
-    fn earliest_crossing(&mut self, next: &Point, h_used: f64) -> Option<(Ev, Point, f64)> {
-        let (sim, ph, cur) = (self.sim, &self.ph, &self.cur);
+    fn earliest_crossing(&mut self, h_used: f64) -> Option<(Ev, Point, f64)> {
+        let (sim, ph, cur, next) = (self.sim, &self.ph, &*self.cur, &*self.next);
         let mut best: Option<(Ev, Point, f64)> = None;
         // A vehicle standing on the ground (altitude zero to rounding, as
         // on the pad) that sinks has hit it: an impact needs no height
@@ -500,27 +520,33 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
 
     /// Nothing crossed: the step's end becomes the current point.
     #[inline(always)]
-    fn advance(&mut self, mut next: Point, h_suggest: f64) {
+    fn advance(&mut self, h_suggest: f64) {
         if let Some(split) = self.split.take() {
             self.sim
-                .apply_split_correction(&self.ph, &self.ph_l, &split, &mut next, self.run);
+                .apply_split_correction(&self.ph, &self.ph_l, &split, &mut self.next, self.run);
         }
         if !self.pending.is_empty() {
             // (Not expected: a held segment left without a sign change.)
-            self.sim.set_modes(&mut self.ph, &next);
+            let next = &mut *self.next;
+            self.sim.set_modes(&mut self.ph, next);
             next.f = next
                 .ctx
                 .eval(&self.sim.env, &self.ph, next.t, next.tp, &next.y);
+            next.integ = next.ctx.integrands(&self.ph);
             self.run.evaluations += 1;
-            self.set_g_cur(Some(&next));
+            let sim = self.sim;
+            self.g_cur.clear();
+            self.g_cur
+                .extend(self.evs.iter().map(|e| sim.g(e, &self.next)));
         } else {
             let sim = self.sim;
+            let next = &*self.next;
             self.g_cur
                 .iter_mut()
                 .zip(&self.evs)
-                .for_each(|(g, e)| *g = sim.g(e, &next));
+                .for_each(|(g, e)| *g = sim.g(e, next));
         }
-        self.move_to(next, h_suggest);
+        self.move_to_next(h_suggest);
         self.record_point(None);
     }
 
@@ -531,14 +557,13 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
         &mut self,
         hit: Ev,
         mut p: Point,
-        next: &Point,
         h_suggest: f64,
     ) -> Result<Option<(EndReason, Point)>, SimError> {
         let sim = self.sim;
         // A switch located a hair after an event (the event's function
         // already past zero there, by rounding) is that event: flown on
         // as a switch, the crossing would be left behind and never seen.
-        let at_switch = matches!(hit.kind, EvKind::Segment(_) | EvKind::Throttle);
+        let at_switch = matches!(hit.kind, EvKind::Segment(_) | EvKind::Throttle(_));
         let passed = self
             .evs
             .iter()
@@ -559,9 +584,9 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
                     ph_l.frozen = true;
                     // `p` is the located step from `cur` in these modes.
                     self.split = Some(Split {
-                        base: self.cur.clone(),
+                        base: (*self.cur).clone(),
                         chain: p.clone(),
-                        unsplit: (next.t, next.y),
+                        unsplit: (self.next.t, self.next.y),
                     });
                 }
                 Some(split) => {
@@ -588,11 +613,14 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
                 });
             }
             // Change of held mode: continue from the located point.
-            if hit.kind == EvKind::Throttle && p.ctx.throttle_switch <= 0.0 {
-                self.ph.limiting = !self.ph.limiting;
+            if let EvKind::Throttle(k) = hit.kind
+                && p.ctx.throttle_switch[k] <= 0.0
+            {
+                self.ph.limiting[k] = !self.ph.limiting[k];
             }
             sim.set_modes(&mut self.ph, &p);
             p.f = p.ctx.eval(&sim.env, &self.ph, p.t, p.tp, &p.y);
+            p.integ = p.ctx.integrands(&self.ph);
             self.run.evaluations += 1;
             self.set_g_cur(Some(&p));
             self.move_to(p, h_suggest);
@@ -640,9 +668,10 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             sim.set_modes(&mut self.ph, &p);
         }
         self.ph.burning = false;
-        self.ph.limiting = false;
+        self.ph.limiting = [false; 2];
         p.y[6] = 0.0;
         p.f = p.ctx.eval(&sim.env, &self.ph, p.t, p.tp, &p.y);
+        p.integ = p.ctx.integrands(&self.ph);
         self.run.evaluations += 1;
         // An end condition the burnout itself meets (propellant at zero, a
         // thrust or acceleration dropping past its value) ends the phase.

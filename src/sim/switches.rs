@@ -7,7 +7,7 @@
 //! parabola through its recent values says it may. An RK4 grid step split
 //! at switches is given the truncation error of the unsplit one.
 
-use super::ctx::{PhaseRt, Y};
+use super::ctx::{ACCELERATION_LIMIT, DYNAMIC_PRESSURE_LIMIT, PhaseRt, Y};
 use super::events::{Ev, EvKind, Parabola, peak_search};
 use super::{Point, Run, Simulator};
 use crate::models::aero::{Axis, segment};
@@ -19,7 +19,7 @@ use crate::state::Var;
 pub(super) fn watched_axes<'a>(
     ph: &'a PhaseRt,
 ) -> impl Iterator<Item = (usize, (&'a usize, &'a Axis))> {
-    let axes = ph.segments.iter().zip(ph.vehicle.aero.axes());
+    let axes = ph.segments.iter().zip(ph.axes.iter());
     axes.enumerate().filter(|(k, _)| ph.axis_primary[*k] == *k)
 }
 
@@ -41,7 +41,7 @@ impl AxisHistory {
     /// Stores the time and table-axis values of `p`.
     pub fn remember(&mut self, sim: &Simulator, ph: &PhaseRt, p: &Point) {
         self.t = p.t;
-        for (v, axis) in self.values.iter_mut().zip(ph.vehicle.aero.axes()) {
+        for (v, axis) in self.values.iter_mut().zip(ph.axes.iter()) {
             *v = p.ctx.value(axis.var, &sim.env);
         }
     }
@@ -59,7 +59,7 @@ pub(super) struct Split {
 impl Simulator {
     /// Sets the held modes (table segments, autothrottle) from the values at `p`.
     pub(super) fn set_modes(&self, ph: &mut PhaseRt, p: &Point) {
-        for (seg, axis) in ph.segments.iter_mut().zip(ph.vehicle.aero.axes()) {
+        for (seg, axis) in ph.segments.iter_mut().zip(ph.axes.iter()) {
             let xs = &axis.breakpoints;
             let x = p.ctx.value(axis.var, &self.env);
             // A located crossing usually lands exactly on the breakpoint: a tie
@@ -75,20 +75,26 @@ impl Simulator {
             };
         }
         if ph.frozen {
-            if p.ctx.throttle_switch > 0.0 {
-                ph.limiting = !ph.limiting;
+            for (lim, s) in ph.limiting.iter_mut().zip(p.ctx.throttle_switch) {
+                if s > 0.0 {
+                    *lim = !*lim;
+                }
             }
         } else {
             let a_max = ph.max_sensed_acceleration_mps2;
-            ph.limiting = ph.burning
+            let eta_c = p.ctx.commanded_throttle(&self.env, ph);
+            ph.limiting[ACCELERATION_LIMIT] = ph.burning
                 && a_max.is_finite()
                 && ph.propulsion.onset(
-                    ph.throttle,
+                    eta_c,
                     a_max,
                     &p.ctx.aero_body_n,
                     p.ctx.atm.pressure_pa,
                     p.ctx.mass_kg,
                 ) > 0.0;
+            ph.limiting[DYNAMIC_PRESSURE_LIMIT] = ph.burning
+                && ph.max_dynamic_pressure_pa.is_finite()
+                && p.ctx.q_pa > ph.max_dynamic_pressure_pa;
         }
         ph.frozen = true;
     }
@@ -115,13 +121,18 @@ impl Simulator {
                 });
             }
         }
-        if next.ctx.throttle_switch > 0.0 {
-            out.push(Ev {
-                kind: EvKind::Throttle,
-                var: Var::Throttle,
-                target: 0.0,
-                dir: Direction::Increasing,
-            });
+        for (k, var) in [Var::Throttle, Var::DynamicPressure]
+            .into_iter()
+            .enumerate()
+        {
+            if next.ctx.throttle_switch[k] > 0.0 {
+                out.push(Ev {
+                    kind: EvKind::Throttle(k),
+                    var,
+                    target: 0.0,
+                    dir: Direction::Increasing,
+                });
+            }
         }
     }
 
@@ -240,6 +251,7 @@ impl Simulator {
             *y += f - l;
         }
         end.f = end.ctx.eval(&self.env, ph, end.t, end.tp, &end.y);
+        end.integ = end.ctx.integrands(ph);
         run.evaluations += 1;
     }
 }

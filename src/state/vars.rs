@@ -86,6 +86,8 @@ catalogue! {
     SpeedOfSound => "speed_of_sound_mps", State, 1.0, "speed of sound";
     Mach => "mach", State, 1.0, "Mach number";
     DynamicPressure => "dynamic_pressure_pa", State, 1.0, "dynamic pressure ½ρV²";
+    HeatFluxFreeMolecular => "free_molecular_heat_flux_wpm2", State, 1.0, "free-molecular heat flux ½ρV³ (airspeed V), the usual fairing-jettison criterion";
+    HeatFluxStagnation => "stagnation_heat_flux_wpm2", State, 1.0, "stagnation-point convective heat flux, Sutton–Graves 1.7415e-4·√(ρ/r_n)·V³ (r_n the vehicle's nose_radius_m; NaN without one)";
     SemiMajorAxis => "semi_major_axis_m", State, 1.0, "osculating semi-major axis (negative if hyperbolic)";
     Eccentricity => "eccentricity", State, 1.0, "osculating eccentricity";
     Inclination => "inclination_deg", State, DEG, "osculating inclination";
@@ -95,6 +97,8 @@ catalogue! {
     ApogeeAltitude => "apogee_altitude_m", State, 1.0, "apogee radius minus equatorial radius (infinite if unbound)";
     PerigeeAltitude => "perigee_altitude_m", State, 1.0, "perigee radius minus equatorial radius";
     SpecificEnergy => "specific_energy_jpkg", State, 1.0, "two-body orbital energy v²/2 − μ/r";
+    AngularMomentum => "angular_momentum_m2ps", State, 1.0, "specific angular momentum |r × v| (inertial)";
+    CircularSpeedError => "circular_speed_error_mps", State, 1.0, "inertial speed minus the circular speed √(μ/r) at the current radius";
     ImpactLatitude => "impact_latitude_deg", State, DEG, "instantaneous impact point (vacuum two-body fall to the spheroid), geodetic latitude; NaN if in orbit";
     ImpactLongitude => "impact_longitude_deg", State, DEG, "instantaneous impact point, longitude";
     ImpactDownrange => "impact_downrange_m", State, 1.0, "instantaneous impact point, ground range from the launch site";
@@ -123,6 +127,13 @@ catalogue! {
     SensedBodyX => "sensed_acceleration_body_x_mps2", Force, 1.0, "sensed acceleration, body x";
     SensedBodyY => "sensed_acceleration_body_y_mps2", Force, 1.0, "sensed acceleration, body y";
     SensedBodyZ => "sensed_acceleration_body_z_mps2", Force, 1.0, "sensed acceleration, body z";
+    HeatLoadFreeMolecular => "free_molecular_heat_load_jpm2", Force, 1.0, "time integral of the free-molecular heat flux since launch";
+    HeatLoad => "heat_load_jpm2", Force, 1.0, "time integral of the stagnation-point heat flux since launch (NaN once a vehicle without nose_radius_m has flown)";
+    IdealDeltaV => "ideal_delta_v_mps", Force, 1.0, "∫ throttle·ΣT_vac/m dt since launch: the rocket equation's Δv";
+    GravityLoss => "gravity_loss_mps", Force, 1.0, "∫ −g·v̂ dt since launch (v̂ the inertial velocity's direction)";
+    DragLoss => "drag_loss_mps", Force, 1.0, "∫ −F_aero·v̂/m dt since launch";
+    SteeringLoss => "steering_loss_mps", Force, 1.0, "∫ |T|/m·(1 − cos ∠(T, v)) dt since launch";
+    BackPressureLoss => "back_pressure_loss_mps", Force, 1.0, "∫ (throttle·ΣT_vac − |T|)/m dt since launch: the nozzles' back pressure (and any cant between engines); ideal − all four losses = the gain in inertial speed";
 }
 
 /// Number of catalogue variables.
@@ -136,8 +147,11 @@ impl Var {
 
     /// The unit of the key, read off its suffix (`-` for a pure number).
     pub fn unit(self) -> &'static str {
-        const SUFFIXES: [(&str, &str); 12] = [
+        const SUFFIXES: [(&str, &str); 15] = [
             ("_mps2", "m/s²"),
+            ("_m2ps", "m²/s"),
+            ("_wpm2", "W/m²"),
+            ("_jpm2", "J/m²"),
             ("_mps", "m/s"),
             ("_kgpm3", "kg/m³"),
             ("_kgps", "kg/s"),
@@ -238,5 +252,8 @@ mod tests {
         assert_eq!(Var::Mach.unit(), "-");
         assert_eq!(Var::Eccentricity.unit(), "-");
         assert_eq!(Var::SpecificEnergy.unit(), "J/kg");
+        assert_eq!(Var::HeatFluxFreeMolecular.unit(), "W/m²");
+        assert_eq!(Var::HeatLoad.unit(), "J/m²");
+        assert_eq!(Var::AngularMomentum.unit(), "m²/s");
     }
 }
