@@ -16,7 +16,7 @@ fn burnout_altitude(file: &ProblemFile, phase: usize, c1: f64) -> f64 {
         .pitch
         .as_mut()
         .unwrap()
-        .c1 = c1;
+        .c1 = Some(c1);
     let run = common::fly(common::rebuild(&f), false);
     run.final_state().unwrap().get(Var::Altitude)
 }
@@ -33,7 +33,8 @@ fn central_and_forward_differences_agree() {
             .pitch
             .as_ref()
             .unwrap()
-            .c1;
+            .c1
+            .unwrap();
         let h = 1e-6 * c1.abs();
         let f0 = burnout_altitude(&file, phase, c1);
         let fp = burnout_altitude(&file, phase, c1 + h);
@@ -78,7 +79,7 @@ fn breakpoint_touch_bends_without_a_jump() {
             .pitch
             .as_mut()
             .unwrap()
-            .c1 = c1;
+            .c1 = Some(c1);
     }
     // Scaling this rate by 0.9895..0.9945 takes α's peak through 5°: the
     // excursion begins at 0.9899; a check of the step ends alone would see
@@ -95,7 +96,7 @@ fn breakpoint_touch_bends_without_a_jump() {
             .pitch
             .as_mut()
             .unwrap()
-            .c1 = x;
+            .c1 = Some(x);
         let run = common::fly(common::rebuild(&f), true);
         let touched = run.trajectory.iter().any(|p| {
             let t = p.values[Var::Time.index()];

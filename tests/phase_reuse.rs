@@ -35,7 +35,9 @@ fn a_later_phase_changed_is_flown_from_its_start_with_the_same_result() {
     let mut flown_from = Vec::new();
     for pi in 1..n {
         let mut p = base.problem().clone();
-        let pitch = &mut p.phases[pi].steering.angles[2];
+        let post_opt::state::AngleLaw::Poly(pitch) = &mut p.phases[pi].steering.angles[2] else {
+            continue;
+        };
         if pitch.c[0] == 0.0 {
             continue;
         }

@@ -51,7 +51,7 @@ fn cold_start() -> SimNlp {
     let (_, mut file) = parse_toml("shuttle_ascent.toml", &text).unwrap();
     for ph in &mut file.phases {
         if let Some(p) = ph.steering.as_mut().and_then(|s| s.pitch.as_mut()) {
-            p.c1 *= 0.5;
+            p.c1 = p.c1.map(|c| c * 0.5);
         }
     }
     SimNlp::new("shuttle_ascent.toml", "", &file).unwrap()

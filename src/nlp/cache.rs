@@ -8,6 +8,7 @@ use super::SimNlp;
 use super::paths::Slot;
 use crate::problem::Problem;
 use crate::sim::{Kept, Simulator};
+use crate::state::AngleLaw;
 
 /// The runs a [`SimNlp`] last flew through [`SimNlp::run_at`] (the newest
 /// first, a line search's worth), with their simulators, by point. Read by
@@ -72,10 +73,11 @@ pub(super) struct Prebuilt {
 impl Prebuilt {
     pub(super) fn put(problem: &mut Problem, places: &[(usize, usize, usize)], v: f64) {
         for &(pi, ai, k) in places {
-            let poly = &mut problem.phases[pi].steering.angles[ai];
-            match k {
-                0 => poly.c0 = Some(v),
-                _ => poly.c[k - 1] = v,
+            if let AngleLaw::Poly(poly) = &mut problem.phases[pi].steering.angles[ai] {
+                match k {
+                    0 => poly.c0 = Some(v),
+                    _ => poly.c[k - 1] = v,
+                }
             }
         }
     }
@@ -83,7 +85,11 @@ impl Prebuilt {
     /// The patchable form of `nlp`, if every variable is a steering
     /// coefficient found verbatim in the built problem.
     pub(super) fn of(nlp: &SimNlp) -> Option<Prebuilt> {
-        if !nlp.slots.iter().all(|s| matches!(s, Slot::Steering(..))) {
+        let plain = |l: &Vec<(Slot, f64)>| {
+            l.iter()
+                .all(|(s, f)| matches!(s, Slot::Steering(..)) && *f == 1.0)
+        };
+        if !nlp.slots.iter().all(plain) {
             return None;
         }
         let x0: Vec<f64> = nlp.vars.iter().map(|v| v.initial).collect();
@@ -100,6 +106,9 @@ impl Prebuilt {
                     for (ai, (pa, pb)) in
                         a.steering.angles.iter().zip(&b.steering.angles).enumerate()
                     {
+                        let (AngleLaw::Poly(pa), AngleLaw::Poly(pb)) = (pa, pb) else {
+                            continue;
+                        };
                         if pa.c0 != pb.c0 {
                             at.push((pi, ai, 0));
                         }

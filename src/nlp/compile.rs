@@ -6,7 +6,7 @@ use super::SimNlp;
 use super::cache::{Prebuilt, ReuseCache};
 use super::outputs::{At, ConForm, Output};
 use super::paths::Slot;
-use super::spec::{ConstraintFile, ObjectiveFile, OptimizeFile, Sense, VariableFile};
+use super::spec::{ConstraintFile, Extreme, ObjectiveFile, OptimizeFile, Sense, VariableFile};
 use crate::optim::{ConInfo, ConKind, ObjInfo, Settings, VarInfo};
 use crate::problem::InputError;
 use crate::problem::error::{KeyPath, Locator, unknown_state_variable};
@@ -40,14 +40,21 @@ impl SimNlp {
         let mut vars = Vec::new();
         for (i, v) in opt.variables.iter().enumerate() {
             let p = root().key("variable").index(i);
-            let (slot, info) = variable(&loc, file, v, &p)?;
-            if slots.contains(&slot) {
-                return Err(loc.invalid(
-                    &p.key("path"),
-                    format!("'{}' is already a variable", v.path),
-                ));
+            let (linked, info) = variable(&loc, file, v, &p)?;
+            let used = |s: &Slot| {
+                slots
+                    .iter()
+                    .any(|l: &Vec<(Slot, f64)>| l.iter().any(|(o, _)| o == s))
+            };
+            if let Some(j) = linked.iter().position(|(s, _)| used(s)) {
+                let at = if v.paths.is_some() {
+                    p.key("paths").index(j)
+                } else {
+                    p.key("path")
+                };
+                return Err(loc.invalid(&at, format!("'{}' is already a variable", info.name)));
             }
-            slots.push(slot);
+            slots.push(linked);
             vars.push(info);
         }
         let objective = match &opt.objective {
@@ -67,7 +74,10 @@ impl SimNlp {
         if objective.is_none() && cons.is_empty() {
             return Err(loc.invalid(&root(), "needs an objective or at least one constraint"));
         }
-        let record = cons.iter().any(|(o, _)| o.needs_trajectory());
+        let record = cons.iter().any(|(o, _)| o.needs_trajectory())
+            || objective
+                .as_ref()
+                .is_some_and(|(o, _)| o.needs_trajectory());
         let mut nlp = SimNlp {
             name: name.to_string(),
             base: file.clone(),
@@ -107,10 +117,74 @@ fn variable(
     file: &ProblemFile,
     v: &VariableFile,
     p: &KeyPath,
-) -> Result<(Slot, VarInfo), InputError> {
-    let slot = Slot::resolve(file, &v.path)
-        .map_err(|m| loc.invalid(&p.key("path"), format!("'{}': {m}", v.path)))?;
-    let initial = slot.get(file).unwrap_or(0.0);
+) -> Result<(Vec<(Slot, f64)>, VarInfo), InputError> {
+    let (paths, key): (Vec<String>, &str) = match (&v.path, &v.paths) {
+        (Some(one), None) => (vec![one.clone()], "path"),
+        (None, Some(many)) if !many.is_empty() => (many.clone(), "paths"),
+        (None, Some(_)) => return Err(loc.invalid(&p.key("paths"), "needs at least one path")),
+        (Some(_), Some(_)) => {
+            return Err(loc.invalid(
+                &p.key("paths"),
+                "give path (one field) or paths (linked fields), not both",
+            ));
+        }
+        (None, None) => return Err(loc.invalid(p, "needs a path (or paths, for linked fields)")),
+    };
+    let factors = match &v.factors {
+        None => vec![1.0; paths.len()],
+        Some(_) if v.paths.is_none() => {
+            return Err(loc.invalid(&p.key("factors"), "factors go with paths (linked fields)"));
+        }
+        Some(f) if f.len() != paths.len() => {
+            return Err(loc.invalid(
+                &p.key("factors"),
+                format!(
+                    "needs one factor per path ({} paths, {} factors)",
+                    paths.len(),
+                    f.len()
+                ),
+            ));
+        }
+        Some(f) => {
+            for (j, x) in f.iter().enumerate() {
+                if !(x.is_finite() && *x != 0.0) {
+                    return Err(loc.invalid(
+                        &p.key("factors").index(j),
+                        "must be a finite number other than 0",
+                    ));
+                }
+            }
+            f.clone()
+        }
+    };
+    let mut linked = Vec::with_capacity(paths.len());
+    for (j, path) in paths.iter().enumerate() {
+        let at = if key == "path" {
+            p.key("path")
+        } else {
+            p.key("paths").index(j)
+        };
+        let slot =
+            Slot::resolve(file, path).map_err(|m| loc.invalid(&at, format!("'{path}': {m}")))?;
+        if linked.iter().any(|(s, _)| *s == slot) {
+            return Err(loc.invalid(&at, format!("'{path}' is linked twice")));
+        }
+        linked.push((slot, factors[j]));
+    }
+    let initial = linked[0].0.get(file).unwrap_or(0.0) / factors[0];
+    let name = paths
+        .iter()
+        .zip(&factors)
+        .map(|(path, f)| {
+            if *f == 1.0 {
+                path.clone()
+            } else {
+                format!("{f}×{path}")
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" = ");
+    let v_path = &name;
     let lower = v.lower.unwrap_or(f64::NEG_INFINITY);
     let upper = v.upper.unwrap_or(f64::INFINITY);
     for (key, b) in [("lower", lower), ("upper", upper)] {
@@ -121,15 +195,14 @@ fn variable(
     if lower > upper {
         return Err(loc.invalid(
             &p.key("lower"),
-            format!("'{}': lower ({lower}) exceeds upper ({upper})", v.path),
+            format!("'{v_path}': lower ({lower}) exceeds upper ({upper})"),
         ));
     }
     if initial < lower || initial > upper {
         return Err(loc.invalid(
             &p.key(if initial < lower { "lower" } else { "upper" }),
             format!(
-                "'{}': the initial value {initial} is outside the bounds [{lower}, {upper}]",
-                v.path
+                "'{v_path}': the initial value {initial} is outside the bounds [{lower}, {upper}]"
             ),
         ));
     }
@@ -140,9 +213,9 @@ fn variable(
         return Err(loc.invalid(&p.key("typical"), "must be positive"));
     }
     Ok((
-        slot,
+        linked,
         VarInfo {
-            name: v.path.clone(),
+            name,
             initial,
             lower,
             upper,
@@ -179,10 +252,36 @@ fn objective(
 ) -> Result<(Output, ObjInfo), InputError> {
     let var = state_variable(loc, &o.variable, p.key("variable"))?;
     known_phase(loc, file, &o.phase, &p.key("phase"))?;
-    let at = o.phase.clone().map_or(At::Final, At::PhaseEnd);
-    let name = match &o.phase {
-        Some(ph) => format!("{} at {ph}", var.key()),
-        None => format!("{} (final)", var.key()),
+    known_phase(loc, file, &o.over, &p.key("over"))?;
+    let (at, name) = match (&o.phase, &o.over, o.extreme) {
+        (Some(_), Some(_), _) => {
+            return Err(loc.invalid(
+                &p.key("over"),
+                "give phase (a value at its end) or over (an extreme along it), not both",
+            ));
+        }
+        (_, None, Some(_)) => {
+            return Err(loc.invalid(
+                &p.key("extreme"),
+                "an extreme goes with over (a phase or \"flight\")",
+            ));
+        }
+        (_, Some(_), None) => {
+            return Err(loc.invalid(
+                &p.key("extreme"),
+                "say which extreme along the path: \"max\" or \"min\"",
+            ));
+        }
+        (_, Some(over), Some(e)) => {
+            let phase = (over != "flight").then(|| over.clone());
+            let word = if e == Extreme::Max { "max" } else { "min" };
+            (
+                At::Path(phase, e == Extreme::Max),
+                format!("{} {word} over {over}", var.key()),
+            )
+        }
+        (Some(ph), None, None) => (At::PhaseEnd(ph.clone()), format!("{} at {ph}", var.key())),
+        (None, None, None) => (At::Final, format!("{} (final)", var.key())),
     };
     if o.scale.is_some_and(|s| s.is_nan() || s <= 0.0) {
         return Err(loc.invalid(&p.key("scale"), "must be positive"));

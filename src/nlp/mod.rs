@@ -81,7 +81,8 @@ pub struct Flown {
 pub struct SimNlp {
     name: String,
     base: ProblemFile,
-    slots: Vec<Slot>,
+    /// Per variable: the fields it writes, each with its factor.
+    slots: Vec<Vec<(Slot, f64)>>,
     vars: Vec<VarInfo>,
     objective: Option<(Output, ObjInfo)>,
     cons: Vec<(Output, ConForm)>,
@@ -119,8 +120,10 @@ impl SimNlp {
     /// The problem file with `x` put in.
     pub fn file_at(&self, x: &[f64]) -> ProblemFile {
         let mut f = self.base.clone();
-        for (s, v) in self.slots.iter().zip(x) {
-            s.set(&mut f, *v);
+        for (linked, v) in self.slots.iter().zip(x) {
+            for (s, factor) in linked {
+                s.set(&mut f, factor * v);
+            }
         }
         f
     }

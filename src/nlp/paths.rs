@@ -8,8 +8,8 @@
 use super::spec::{ConstraintFile, OptimizeFile};
 use crate::problem::error::did_you_mean;
 use crate::problem::file::{
-    EndsFile, EngineFile, LaunchFile, PhaseFile, PlanetFile, PolyFile, ProblemFile, SteeringFile,
-    ThrottleFile, VehicleFile,
+    AngleFile, EndsFile, EngineFile, LaunchFile, OrbitFile, PhaseFile, PlanetFile, ProblemFile,
+    SteeringFile, ThrottleFile, ThrottleProgramFile, VehicleFile,
 };
 
 /// A numeric field of a file struct: a plain number, or an optional one
@@ -94,8 +94,23 @@ fields! {
         Altitude => altitude_m,
         Azimuth => azimuth_deg,
         SpeedInertial => speed_inertial_mps,
+        SpeedRelative => speed_relative_mps,
         FlightPathAngle => flight_path_angle_deg,
         Heading => heading_deg,
+    }
+}
+
+fields! {
+    /// Numeric fields of `[launch.orbit]`.
+    OrbitField of OrbitFile {
+        SemiMajorAxis => semi_major_axis_m,
+        Eccentricity => eccentricity,
+        ApogeeAltitude => apogee_altitude_m,
+        PerigeeAltitude => perigee_altitude_m,
+        Inclination => inclination_deg,
+        Raan => raan_deg,
+        ArgumentOfPerigee => argument_of_perigee_deg,
+        TrueAnomaly => true_anomaly_deg,
     }
 }
 
@@ -152,7 +167,7 @@ fields! {
 
 fields! {
     /// The coefficients of a steering polynomial.
-    Coefficient of PolyFile {
+    Coefficient of AngleFile {
         C0 => c0,
         C1 => c1,
         C2 => c2,
@@ -196,7 +211,7 @@ impl Angle {
         Angle::ALL.into_iter().find(|a| a.key() == key)
     }
 
-    fn poly(self, s: &SteeringFile) -> Option<&PolyFile> {
+    fn poly(self, s: &SteeringFile) -> Option<&AngleFile> {
         match self {
             Angle::Roll => s.roll.as_ref(),
             Angle::Yaw => s.yaw.as_ref(),
@@ -207,7 +222,7 @@ impl Angle {
         }
     }
 
-    fn poly_mut(self, s: &mut SteeringFile) -> Option<&mut PolyFile> {
+    fn poly_mut(self, s: &mut SteeringFile) -> Option<&mut AngleFile> {
         match self {
             Angle::Roll => s.roll.as_mut(),
             Angle::Yaw => s.yaw.as_mut(),
@@ -223,12 +238,32 @@ impl Angle {
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) enum Slot {
     Launch(LaunchField),
+    Orbit(OrbitField),
     Planet(PlanetField),
     Vehicle(usize, VehicleField),
     Engine(usize, usize, EngineField),
     Phase(usize, PhaseField),
     Steering(usize, Angle, Coefficient),
     EndValue(usize, usize),
+    /// A steering table's angle (`angles_deg[i]`) or breakpoint (`values[i]`).
+    SteeringTable(usize, Angle, TableColumn, usize),
+    /// A tangent law's a, b, c or d (0..3).
+    SteeringTangent(usize, Angle, usize),
+    /// A throttle polynomial's coefficient.
+    ThrottleCoefficient(usize, usize),
+    /// A throttle table's value (`throttle[i]`) or breakpoint (`values[i]`).
+    ThrottleTable(usize, TableColumn, usize),
+    /// The mass of a phase's `jettison[j]`.
+    Jettison(usize, usize),
+}
+
+/// The columns of a throttle or steering table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum TableColumn {
+    /// `values`: the variable's breakpoints.
+    Values,
+    /// `throttle` or `angles_deg`: the value at each.
+    Data,
 }
 
 /// Splits `engine[2]` into ("engine", Some(2)).
@@ -270,6 +305,15 @@ impl Slot {
                 })
         };
         let slot = match segs.as_slice() {
+            ["launch", "orbit", f] => {
+                if file.launch.orbit.is_none() {
+                    return Err("the problem has no [launch.orbit]".into());
+                }
+                Slot::Orbit(
+                    OrbitField::from_key(f)
+                        .ok_or_else(|| no_field("launch.orbit", f, OrbitField::keys()))?,
+                )
+            }
             ["launch", f] => Slot::Launch(
                 LaunchField::from_key(f)
                     .ok_or_else(|| no_field("launch", f, LaunchField::keys()))?,
@@ -313,25 +357,63 @@ impl Slot {
                         did_you_mean(a, Angle::ALL.iter().map(|a| a.key()))
                     )
                 })?;
-                let k = Coefficient::from_key(c).ok_or_else(|| {
-                    format!(
-                        "steering coefficients are c0..c3, not '{c}'{}",
-                        did_you_mean(c, Coefficient::keys())
-                    )
-                })?;
-                let Some(pf) = poly(file, pi, angle) else {
+                let Some(af) = poly(file, pi, angle) else {
                     return Err(format!(
                         "phase '{p}' does not set steering.{} (it inherits it); set it in that phase first",
                         angle.key()
                     ));
                 };
-                if k == Coefficient::C0 && pf.c0.is_none() {
-                    return Err(format!(
-                        "phase '{p}' continues steering.{} from the previous phase (no c0); give c0 to optimize it",
-                        angle.key()
-                    ));
+                let table = af.values.is_some() || af.angles_deg.is_some();
+                let tangent = [af.a, af.b, af.c, af.d].iter().any(Option::is_some);
+                let (name, idx) = indexed(c);
+                match (name, idx) {
+                    ("values" | "angles_deg", Some(i)) if table => {
+                        let n = af.values.as_ref().map_or(0, Vec::len);
+                        if i >= n {
+                            return Err(format!(
+                                "phase '{p}''s steering.{} table has {n} points, no {name}[{i}]",
+                                angle.key()
+                            ));
+                        }
+                        let col = if name == "values" {
+                            TableColumn::Values
+                        } else {
+                            TableColumn::Data
+                        };
+                        Slot::SteeringTable(pi, angle, col, i)
+                    }
+                    ("a" | "b" | "c" | "d", None) if tangent => {
+                        let k = usize::from(name.as_bytes()[0] - b'a');
+                        Slot::SteeringTangent(pi, angle, k)
+                    }
+                    _ if table => {
+                        return Err(format!(
+                            "phase '{p}''s steering.{} is a table: its paths are values[i] and angles_deg[i], not '{c}'",
+                            angle.key()
+                        ));
+                    }
+                    _ if tangent => {
+                        return Err(format!(
+                            "phase '{p}''s steering.{} is a tangent law: its paths are a, b, c and d, not '{c}'",
+                            angle.key()
+                        ));
+                    }
+                    _ => {
+                        let k = Coefficient::from_key(c).ok_or_else(|| {
+                            format!(
+                                "steering coefficients are c0..c3, not '{c}'{}",
+                                did_you_mean(c, Coefficient::keys())
+                            )
+                        })?;
+                        if k == Coefficient::C0 && af.c0.is_none() {
+                            return Err(format!(
+                                "phase '{p}' continues steering.{} from the previous phase (no c0); give c0 to optimize it",
+                                angle.key()
+                            ));
+                        }
+                        Slot::Steering(pi, angle, k)
+                    }
                 }
-                Slot::Steering(pi, angle, k)
             }
             ["phase", p, e, "value"] => {
                 let pi = phase_idx(p)?;
@@ -350,13 +432,74 @@ impl Slot {
                 }
                 Slot::EndValue(pi, i)
             }
+            ["phase", p, "throttle", c] => {
+                let pi = phase_idx(p)?;
+                let Some(ThrottleFile::Program(prog)) = &file.phases[pi].throttle else {
+                    return Err(format!(
+                        "phase '{p}' gives no throttle program (its throttle is phase.{p}.throttle)"
+                    ));
+                };
+                let (name, idx) = indexed(c);
+                match (name, idx) {
+                    ("c0" | "c1" | "c2" | "c3", None) if prog.values.is_none() => {
+                        let k = usize::from(name.as_bytes()[1] - b'0');
+                        Slot::ThrottleCoefficient(pi, k)
+                    }
+                    ("values" | "throttle", Some(i)) if prog.values.is_some() => {
+                        let n = prog.values.as_ref().map_or(0, Vec::len);
+                        if i >= n {
+                            return Err(format!(
+                                "phase '{p}''s throttle table has {n} points, no {name}[{i}]"
+                            ));
+                        }
+                        let col = if name == "values" {
+                            TableColumn::Values
+                        } else {
+                            TableColumn::Data
+                        };
+                        Slot::ThrottleTable(pi, col, i)
+                    }
+                    _ if prog.values.is_some() => {
+                        return Err(format!(
+                            "phase '{p}''s throttle is a table: its paths are throttle.values[i] and throttle.throttle[i], not '{c}'"
+                        ));
+                    }
+                    _ => {
+                        return Err(format!(
+                            "phase '{p}''s throttle is a polynomial: its paths are throttle.c0 .. throttle.c3, not '{c}'"
+                        ));
+                    }
+                }
+            }
+            ["phase", p, j, "mass_kg"] if indexed(j).0 == "jettison" => {
+                let pi = phase_idx(p)?;
+                let n = file.phases[pi].jettison.len();
+                let i = indexed(j)
+                    .1
+                    .filter(|i| *i < n)
+                    .ok_or_else(|| format!("phase '{p}' drops {n} masses: jettison[0..{n}]"))?;
+                Slot::Jettison(pi, i)
+            }
+            ["phase", p, "jettison", name, "mass_kg"] => {
+                let pi = phase_idx(p)?;
+                let jet = &file.phases[pi].jettison;
+                let i = jet.iter().position(|d| d.name == *name).ok_or_else(|| {
+                    format!(
+                        "phase '{p}' drops nothing named '{name}'{}",
+                        did_you_mean(name, jet.iter().map(|d| d.name.as_str()))
+                    )
+                })?;
+                Slot::Jettison(pi, i)
+            }
             ["phase", p, f] => Slot::Phase(
                 phase_idx(p)?,
                 PhaseField::from_key(f).ok_or_else(|| no_field("phase", f, PhaseField::keys()))?,
             ),
             _ => {
                 return Err("expected launch.FIELD, planet.FIELD, vehicle.NAME.FIELD, vehicle.NAME.engine[i].FIELD, \
-                            phase.NAME.FIELD, phase.NAME.steering.ANGLE.cK or phase.NAME.end[i].value"
+                            phase.NAME.FIELD, phase.NAME.steering.ANGLE.cK, phase.NAME.end[i].value, \
+                            phase.NAME.throttle.cK, phase.NAME.throttle.throttle[i], phase.NAME.throttle.values[i] \
+                            or phase.NAME.jettison.NAME.mass_kg"
                     .into());
             }
         };
@@ -375,15 +518,44 @@ impl Slot {
     pub(crate) fn get(&self, f: &ProblemFile) -> Option<f64> {
         match *self {
             Slot::Launch(k) => k.get(&f.launch),
+            Slot::Orbit(k) => k.get(f.launch.orbit.as_ref()?),
             Slot::Planet(k) => k.get(&f.planet),
             Slot::Vehicle(i, k) => k.get(f.vehicles.get(i)?),
             Slot::Engine(i, j, k) => k.get(f.vehicles.get(i)?.engines.get(j)?),
             Slot::Phase(i, k) => k.get(f.phases.get(i)?),
-            Slot::Steering(i, angle, k) => k.get(poly(f, i, angle)?),
+            // An unwritten c1..c3 of a polynomial is 0.
+            Slot::Steering(i, angle, k) => k.get(poly(f, i, angle)?).or(Some(0.0)),
+            Slot::SteeringTable(i, angle, col, j) => {
+                let af = poly(f, i, angle)?;
+                let v = match col {
+                    TableColumn::Values => af.values.as_ref()?,
+                    TableColumn::Data => af.angles_deg.as_ref()?,
+                };
+                v.get(j).copied()
+            }
+            Slot::SteeringTangent(i, angle, k) => {
+                let af = poly(f, i, angle)?;
+                // Unwritten: a and b are 0, c is 1, d is 0 (the builder's defaults).
+                let defaults = [0.0, 0.0, 1.0, 0.0];
+                [af.a, af.b, af.c, af.d][k].or(Some(defaults[k]))
+            }
             Slot::EndValue(i, j) => match f.phases.get(i)?.end.as_ref()? {
                 EndsFile::One(e) => Some(e.value),
                 EndsFile::Many(v) => Some(v.get(j)?.value),
             },
+            Slot::ThrottleCoefficient(i, k) => {
+                let prog = program(f, i)?;
+                [prog.c0, prog.c1, prog.c2, prog.c3][k].or(Some(0.0))
+            }
+            Slot::ThrottleTable(i, col, j) => {
+                let prog = program(f, i)?;
+                let v = match col {
+                    TableColumn::Values => prog.values.as_ref()?,
+                    TableColumn::Data => prog.throttle.as_ref()?,
+                };
+                v.get(j).copied()
+            }
+            Slot::Jettison(i, j) => Some(f.phases.get(i)?.jettison.get(j)?.mass_kg),
         }
     }
 
@@ -392,6 +564,11 @@ impl Slot {
     pub(crate) fn set(&self, f: &mut ProblemFile, v: f64) {
         match *self {
             Slot::Launch(k) => k.set(&mut f.launch, v),
+            Slot::Orbit(k) => {
+                if let Some(o) = f.launch.orbit.as_mut() {
+                    k.set(o, v)
+                }
+            }
             Slot::Planet(k) => k.set(&mut f.planet, v),
             Slot::Vehicle(i, k) => {
                 if let Some(s) = f.vehicles.get_mut(i) {
@@ -413,6 +590,45 @@ impl Slot {
                     k.set(s, v)
                 }
             }
+            Slot::SteeringTable(i, angle, col, j) => {
+                let column = poly_mut(f, i, angle).and_then(|af| match col {
+                    TableColumn::Values => af.values.as_mut(),
+                    TableColumn::Data => af.angles_deg.as_mut(),
+                });
+                if let Some(x) = column.and_then(|c| c.get_mut(j)) {
+                    *x = v;
+                }
+            }
+            Slot::SteeringTangent(i, angle, k) => {
+                if let Some(af) = poly_mut(f, i, angle) {
+                    let cs = [&mut af.a, &mut af.b, &mut af.c, &mut af.d];
+                    if let Some(c) = cs.into_iter().nth(k) {
+                        *c = Some(v);
+                    }
+                }
+            }
+            Slot::ThrottleCoefficient(i, k) => {
+                if let Some(prog) = program_mut(f, i) {
+                    let cs = [&mut prog.c0, &mut prog.c1, &mut prog.c2, &mut prog.c3];
+                    if let Some(c) = cs.into_iter().nth(k) {
+                        *c = Some(v);
+                    }
+                }
+            }
+            Slot::ThrottleTable(i, col, j) => {
+                let column = program_mut(f, i).and_then(|prog| match col {
+                    TableColumn::Values => prog.values.as_mut(),
+                    TableColumn::Data => prog.throttle.as_mut(),
+                });
+                if let Some(x) = column.and_then(|c| c.get_mut(j)) {
+                    *x = v;
+                }
+            }
+            Slot::Jettison(i, j) => {
+                if let Some(d) = f.phases.get_mut(i).and_then(|p| p.jettison.get_mut(j)) {
+                    d.mass_kg = v;
+                }
+            }
             Slot::EndValue(i, j) => match f.phases.get_mut(i).and_then(|p| p.end.as_mut()) {
                 Some(EndsFile::One(e)) => e.value = v,
                 Some(EndsFile::Many(es)) => {
@@ -426,11 +642,25 @@ impl Slot {
     }
 }
 
-fn poly(f: &ProblemFile, i: usize, angle: Angle) -> Option<&PolyFile> {
+fn program(f: &ProblemFile, i: usize) -> Option<&ThrottleProgramFile> {
+    match f.phases.get(i)?.throttle.as_ref()? {
+        ThrottleFile::Program(p) => Some(p),
+        ThrottleFile::Constant(_) => None,
+    }
+}
+
+fn program_mut(f: &mut ProblemFile, i: usize) -> Option<&mut ThrottleProgramFile> {
+    match f.phases.get_mut(i)?.throttle.as_mut()? {
+        ThrottleFile::Program(p) => Some(p),
+        ThrottleFile::Constant(_) => None,
+    }
+}
+
+fn poly(f: &ProblemFile, i: usize, angle: Angle) -> Option<&AngleFile> {
     angle.poly(f.phases.get(i)?.steering.as_ref()?)
 }
 
-fn poly_mut(f: &mut ProblemFile, i: usize, angle: Angle) -> Option<&mut PolyFile> {
+fn poly_mut(f: &mut ProblemFile, i: usize, angle: Angle) -> Option<&mut AngleFile> {
     angle.poly_mut(f.phases.get_mut(i)?.steering.as_mut()?)
 }
 
@@ -601,7 +831,7 @@ mod tests {
         paths.extend(PhaseField::keys().map(|k| format!("phase.liftoff.{k}")));
         paths.extend(Coefficient::keys().map(|k| format!("phase.liftoff.steering.pitch.{k}")));
         paths.push("phase.liftoff.end[0].value".into());
-        assert_eq!(paths.len(), 7 + 9 + 5 + 5 + 8 + 4 + 1);
+        assert_eq!(paths.len(), 8 + 9 + 5 + 5 + 8 + 4 + 1);
         for path in &paths {
             let slot = Slot::address(&base, path).unwrap_or_else(|e| panic!("{path}: {e}"));
             let mut f = base.clone();

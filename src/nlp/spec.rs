@@ -37,7 +37,12 @@ pub struct OptimizeFile {
 #[serde(deny_unknown_fields)]
 pub struct VariableFile {
     /// Problem path of the field varied.
-    pub path: String,
+    pub path: Option<String>,
+    /// Several fields driven by the one variable (linked): each is set to
+    /// its factor times the variable.
+    pub paths: Option<Vec<String>>,
+    /// With `paths`: the factor of each (default all 1).
+    pub factors: Option<Vec<f64>>,
     /// Lower bound.
     pub lower: Option<f64>,
     /// Upper bound.
@@ -65,11 +70,26 @@ pub struct ObjectiveFile {
     pub variable: String,
     /// Phase at whose end it is taken (default: the final state).
     pub phase: Option<String>,
+    /// Its extreme along this phase, or `"flight"` for all phases, instead
+    /// of a value at a phase end.
+    pub over: Option<String>,
+    /// With `over`: `max` or `min`, the extreme taken.
+    pub extreme: Option<Extreme>,
     /// Minimize or maximize.
     #[serde(default)]
     pub sense: Sense,
     /// Typical size of its changes (default: its initial value).
     pub scale: Option<f64>,
+}
+
+/// Which extreme along a path.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Extreme {
+    /// The largest value.
+    Max,
+    /// The smallest value.
+    Min,
 }
 
 /// `[[optimize.constraint]]`: `target` (equality) or `min`/`max`.

@@ -5,13 +5,16 @@
 use super::error::{InputError, KeyPath, Location, Locator, did_you_mean, unknown_state_variable};
 use super::file::*;
 use super::{
-    Direction, EndCondition, Integrator, Jettison, Launch, Phase, Problem, ThrottleLaw, Wind,
+    Direction, EndCondition, InitialVelocity, Integrator, Jettison, Launch, Phase, Problem,
+    ThrottleLaw, Wind,
 };
 use crate::models::aero::{Axis, Coefficients, Extrapolate, Table};
 use crate::models::atmosphere::{AtmTable, Atmosphere, Us1962};
 use crate::models::planet::{Gravity, Planet};
 use crate::models::propulsion::{Engine, Vehicle};
-use crate::state::steering::{AnglePoly, Steering, SteeringMode};
+use crate::state::steering::{
+    AngleLaw, AnglePoly, AngleTable, Reference, Steering, SteeringMode, Tangent,
+};
 use crate::state::{Level, Var};
 
 /// Default maximum phase duration, s.
@@ -118,43 +121,7 @@ impl Builder<'_> {
     fn build(&self, f: &ProblemFile) -> Result<Problem, InputError> {
         let planet = self.planet(&f.planet)?;
         let (atmosphere, wind) = self.atmosphere(&f.atmosphere, &planet)?;
-        let lp = root().key("launch");
-        let launch = Launch {
-            latitude_rad: {
-                let lat = self.finite(f.launch.latitude_deg, &lp.key("latitude_deg"))?;
-                self.check(
-                    lat.abs() <= 90.0,
-                    &lp.key("latitude_deg"),
-                    "must be within [-90, 90]",
-                )?;
-                lat.to_radians()
-            },
-            longitude_rad: self
-                .finite(f.launch.longitude_deg, &lp.key("longitude_deg"))?
-                .to_radians(),
-            altitude_m: self.finite(f.launch.altitude_m, &lp.key("altitude_m"))?,
-            azimuth_rad: self
-                .finite(f.launch.azimuth_deg, &lp.key("azimuth_deg"))?
-                .to_radians(),
-            velocity_neu_mps: match f.launch.speed_inertial_mps {
-                None => None,
-                Some(v) => {
-                    let v = self.non_negative(v, &lp.key("speed_inertial_mps"))?;
-                    let g = self
-                        .finite(
-                            f.launch.flight_path_angle_deg,
-                            &lp.key("flight_path_angle_deg"),
-                        )?
-                        .to_radians();
-                    let h = match f.launch.heading_deg {
-                        Some(h) => self.finite(h, &lp.key("heading_deg"))?,
-                        None => f.launch.azimuth_deg,
-                    }
-                    .to_radians();
-                    Some([v * g.cos() * h.cos(), v * g.cos() * h.sin(), v * g.sin()])
-                }
-            },
-        };
+        let launch = self.launch(&f.launch, &planet)?;
         let mut vehicles = Vec::with_capacity(f.vehicles.len());
         for (i, v) in f.vehicles.iter().enumerate() {
             let p = root().key("vehicle").index(i);
@@ -211,6 +178,218 @@ impl Builder<'_> {
             vehicles: vehicles.into(),
             phases,
         })
+    }
+
+    /// The site and the initial velocity: at rest on the planet, an inertial
+    /// or planet-relative speed with its flight-path angle and heading, or a
+    /// state in orbit from elements.
+    fn launch(&self, l: &LaunchFile, planet: &Planet) -> Result<Launch, InputError> {
+        let lp = root().key("launch");
+        if let Some(o) = &l.orbit {
+            for (key, given) in [
+                ("latitude_deg", l.latitude_deg.is_some()),
+                ("longitude_deg", l.longitude_deg.is_some()),
+                ("altitude_m", l.altitude_m.is_some()),
+                ("speed_inertial_mps", l.speed_inertial_mps.is_some()),
+                ("speed_relative_mps", l.speed_relative_mps.is_some()),
+                ("flight_path_angle_deg", l.flight_path_angle_deg.is_some()),
+                ("heading_deg", l.heading_deg.is_some()),
+            ] {
+                if given {
+                    return Err(self.err(
+                        &lp.key(key),
+                        "the orbit gives the initial position and velocity: leave this out (azimuth_deg may orient the launch frame)",
+                    ));
+                }
+            }
+            let (r, v) = self.orbit_state(o, planet, &lp.key("orbit"))?;
+            let fixed = nalgebra::Vector3::new(r[0], r[1], r[2]);
+            let (lat, h) = planet.geodetic(&fixed);
+            let lon = fixed.y.atan2(fixed.x);
+            let azimuth_rad = match l.azimuth_deg {
+                Some(a) => self.finite(a, &lp.key("azimuth_deg"))?.to_radians(),
+                None => {
+                    let (north, east, _) = Planet::ned_axes(lat, lon);
+                    let vv = nalgebra::Vector3::new(v[0], v[1], v[2]);
+                    vv.dot(&east).atan2(vv.dot(&north))
+                }
+            };
+            return Ok(Launch {
+                latitude_rad: lat,
+                longitude_rad: lon,
+                altitude_m: h,
+                azimuth_rad,
+                velocity: InitialVelocity::Orbit {
+                    position_m: r,
+                    velocity_mps: v,
+                },
+            });
+        }
+        let need = |x: Option<f64>, key: &str| -> Result<f64, InputError> {
+            let x = x.ok_or_else(|| {
+                self.err(
+                    &lp.key(key),
+                    "required (or give [launch.orbit] to start in orbit)",
+                )
+            })?;
+            self.finite(x, &lp.key(key))
+        };
+        let lat = need(l.latitude_deg, "latitude_deg")?;
+        self.check(
+            lat.abs() <= 90.0,
+            &lp.key("latitude_deg"),
+            "must be within [-90, 90]",
+        )?;
+        let azimuth_deg = need(l.azimuth_deg, "azimuth_deg")?;
+        let velocity = match (l.speed_inertial_mps, l.speed_relative_mps) {
+            (Some(_), Some(_)) => {
+                return Err(self.err(
+                    &lp.key("speed_relative_mps"),
+                    "give speed_inertial_mps or speed_relative_mps, not both",
+                ));
+            }
+            (None, None) => {
+                for key in ["flight_path_angle_deg", "heading_deg"] {
+                    let given = if key == "heading_deg" {
+                        l.heading_deg
+                    } else {
+                        l.flight_path_angle_deg
+                    };
+                    if given.is_some() {
+                        return Err(self.err(
+                            &lp.key(key),
+                            "goes with an initial speed (speed_inertial_mps or speed_relative_mps)",
+                        ));
+                    }
+                }
+                InitialVelocity::AtRest
+            }
+            (inertial, relative) => {
+                let (speed, key) = match (inertial, relative) {
+                    (Some(v), _) => (v, "speed_inertial_mps"),
+                    (_, Some(v)) => (v, "speed_relative_mps"),
+                    (None, None) => (0.0, "speed_inertial_mps"),
+                };
+                let v = self.non_negative(speed, &lp.key(key))?;
+                let g = self
+                    .finite(
+                        l.flight_path_angle_deg.unwrap_or(0.0),
+                        &lp.key("flight_path_angle_deg"),
+                    )?
+                    .to_radians();
+                let h = match l.heading_deg {
+                    Some(h) => self.finite(h, &lp.key("heading_deg"))?,
+                    None => azimuth_deg,
+                }
+                .to_radians();
+                let neu = [v * g.cos() * h.cos(), v * g.cos() * h.sin(), v * g.sin()];
+                if relative.is_some() {
+                    InitialVelocity::Relative(neu)
+                } else {
+                    InitialVelocity::Inertial(neu)
+                }
+            }
+        };
+        Ok(Launch {
+            latitude_rad: lat.to_radians(),
+            longitude_rad: need(l.longitude_deg, "longitude_deg")?.to_radians(),
+            altitude_m: self.finite(l.altitude_m.unwrap_or(0.0), &lp.key("altitude_m"))?,
+            azimuth_rad: azimuth_deg.to_radians(),
+            velocity,
+        })
+    }
+
+    /// Inertial position and velocity from osculating elements.
+    fn orbit_state(
+        &self,
+        o: &OrbitFile,
+        planet: &Planet,
+        p: &KeyPath,
+    ) -> Result<([f64; 3], [f64; 3]), InputError> {
+        let req = planet.equatorial_radius_m;
+        let (a, e) = match (
+            o.semi_major_axis_m,
+            o.eccentricity,
+            o.apogee_altitude_m,
+            o.perigee_altitude_m,
+        ) {
+            (Some(a), Some(e), None, None) => {
+                let a = self.finite(a, &p.key("semi_major_axis_m"))?;
+                let e = self.finite(e, &p.key("eccentricity"))?;
+                self.check(
+                    (0.0..1.0).contains(&e),
+                    &p.key("eccentricity"),
+                    "must be at least 0 and below 1 (a bound orbit)",
+                )?;
+                self.check(
+                    a > req,
+                    &p.key("semi_major_axis_m"),
+                    &format!("must exceed the planet's equatorial radius ({req} m): the orbit is below the surface"),
+                )?;
+                (a, e)
+            }
+            (None, None, Some(ha), Some(hp)) => {
+                let ha = self.finite(ha, &p.key("apogee_altitude_m"))?;
+                let hp = self.finite(hp, &p.key("perigee_altitude_m"))?;
+                self.check(
+                    ha >= hp,
+                    &p.key("apogee_altitude_m"),
+                    "must be at least the perigee altitude",
+                )?;
+                let (ra, rp) = (req + ha, req + hp);
+                self.check(
+                    rp > 0.0,
+                    &p.key("perigee_altitude_m"),
+                    "puts the perigee through the planet's centre",
+                )?;
+                let a = 0.5 * (ra + rp);
+                self.check(
+                    a > req,
+                    &p.key("perigee_altitude_m"),
+                    "puts the orbit below the surface (its semi-major axis under the equatorial radius)",
+                )?;
+                (a, (ra - rp) / (ra + rp))
+            }
+            _ => {
+                return Err(self.err(
+                    p,
+                    "give semi_major_axis_m and eccentricity, or apogee_altitude_m and perigee_altitude_m",
+                ));
+            }
+        };
+        let i = self
+            .finite(o.inclination_deg, &p.key("inclination_deg"))?
+            .to_radians();
+        let raan = self.finite(o.raan_deg, &p.key("raan_deg"))?.to_radians();
+        let w = self
+            .finite(o.argument_of_perigee_deg, &p.key("argument_of_perigee_deg"))?
+            .to_radians();
+        let nu = self
+            .finite(o.true_anomaly_deg, &p.key("true_anomaly_deg"))?
+            .to_radians();
+        let mu = planet.mu_m3ps2;
+        let semi_latus = a * (1.0 - e * e);
+        let r = semi_latus / (1.0 + e * nu.cos());
+        // Perifocal position and velocity, then rotated by ω, i, Ω.
+        let (pr, pv) = (
+            [r * nu.cos(), r * nu.sin()],
+            [
+                -(mu / semi_latus).sqrt() * nu.sin(),
+                (mu / semi_latus).sqrt() * (e + nu.cos()),
+            ],
+        );
+        let (so, co) = raan.sin_cos();
+        let (si, ci) = i.sin_cos();
+        let (sw, cw) = w.sin_cos();
+        let rot = [
+            [co * cw - so * sw * ci, -co * sw - so * cw * ci],
+            [so * cw + co * sw * ci, -so * sw + co * cw * ci],
+            [sw * si, cw * si],
+        ];
+        let apply = |x: [f64; 2]| -> [f64; 3] {
+            std::array::from_fn(|k| rot[k][0] * x[0] + rot[k][1] * x[1])
+        };
+        Ok((apply(pr), apply(pv)))
     }
 
     fn planet(&self, f: &PlanetFile) -> Result<Planet, InputError> {
@@ -550,25 +729,109 @@ impl Builder<'_> {
         }
     }
 
-    fn poly(&self, f: &PolyFile, p: &KeyPath) -> Result<AnglePoly, InputError> {
+    /// One steering angle: a polynomial, a table, or (Euler pitch) the
+    /// bilinear-tangent law.
+    fn angle(&self, f: &AngleFile, p: &KeyPath, pitch: bool) -> Result<AngleLaw, InputError> {
+        let poly_keys = [("c0", f.c0), ("c1", f.c1), ("c2", f.c2), ("c3", f.c3)];
+        let tangent_keys = [("a", f.a), ("b", f.b), ("c", f.c), ("d", f.d)];
+        let first_of = |keys: &[(&'static str, Option<f64>)]| {
+            keys.iter().find(|(_, v)| v.is_some()).map(|(k, _)| *k)
+        };
+        let table = f.values.is_some() || f.angles_deg.is_some();
+        let tangent = first_of(&tangent_keys);
+        let poly = first_of(&poly_keys);
+        let mixed = |k: &str| {
+            self.err(
+                &p.key(k),
+                "give one law: a polynomial (c0..c3), a table (values, angles_deg) or a tangent law (a, b, c, d)",
+            )
+        };
+        if let Some(k) = tangent.filter(|_| table || poly.is_some()) {
+            return Err(mixed(k));
+        }
+        if let Some(k) = poly.filter(|_| table) {
+            return Err(mixed(k));
+        }
+        if f.extrapolate.is_some() && !table {
+            return Err(self.err(&p.key("extrapolate"), "only a table extrapolates"));
+        }
+        if tangent.is_some() {
+            if !pitch {
+                return Err(self.err(
+                    &p.key(tangent.unwrap_or("a")),
+                    "the tangent law steers the Euler pitch only",
+                ));
+            }
+            if f.variable != default_poly_var() {
+                return Err(self.err(
+                    &p.key("variable"),
+                    "the tangent law is in the time since the phase began; leave variable out",
+                ));
+            }
+            let get = |k: &str, v: Option<f64>, default: f64| {
+                self.finite(v.unwrap_or(default), &p.key(k))
+            };
+            let law = Tangent {
+                a: get("a", f.a, 0.0)?,
+                b: get("b", f.b, 0.0)?,
+                c: get("c", f.c, 1.0)?,
+                d: get("d", f.d, 0.0)?,
+            };
+            self.check(
+                law.c > 0.0,
+                &p.key("c"),
+                "the denominator c + d·t must be positive at the phase start (c > 0): a pitch pointing backwards is not a tangent law",
+            )?;
+            return Ok(AngleLaw::Tangent(law));
+        }
         let var = self.var(
             &f.variable,
             &p.key("variable"),
             Level::State,
             "for steering: it is computed from the attitude or forces the steering decides",
         )?;
+        if table {
+            let (Some(xs), Some(angles)) = (&f.values, &f.angles_deg) else {
+                let k = if f.values.is_none() {
+                    "values"
+                } else {
+                    "angles_deg"
+                };
+                return Err(self.err(&p.key(k), "a steering table needs values and angles_deg"));
+            };
+            self.increasing(xs, &p.key("values"))?;
+            self.check(
+                angles.len() == xs.len(),
+                &p.key("angles_deg"),
+                &format!(
+                    "needs one angle per value ({} values, {} angles)",
+                    xs.len(),
+                    angles.len()
+                ),
+            )?;
+            for (j, a) in angles.iter().enumerate() {
+                self.finite(*a, &p.key("angles_deg").index(j))?;
+            }
+            let scale = var.display_scale();
+            return Ok(AngleLaw::Table(AngleTable {
+                var,
+                breakpoints: xs.iter().map(|x| x / scale).collect(),
+                angles_deg: angles.clone(),
+                linear: extrapolate(f.extrapolate) == Extrapolate::Linear,
+            }));
+        }
         if let Some(c0) = f.c0 {
             self.finite(c0, &p.key("c0"))?;
         }
-        Ok(AnglePoly {
+        Ok(AngleLaw::Poly(AnglePoly {
             var,
             c0: f.c0,
             c: [
-                self.finite(f.c1, &p.key("c1"))?,
-                self.finite(f.c2, &p.key("c2"))?,
-                self.finite(f.c3, &p.key("c3"))?,
+                self.finite(f.c1.unwrap_or(0.0), &p.key("c1"))?,
+                self.finite(f.c2.unwrap_or(0.0), &p.key("c2"))?,
+                self.finite(f.c3.unwrap_or(0.0), &p.key("c3"))?,
             ],
-        })
+        }))
     }
 
     fn steering(
@@ -584,31 +847,57 @@ impl Builder<'_> {
         if has_e && has_a {
             return Err(self.err(p, "give Euler angles (roll/yaw/pitch) or aerodynamic angles (alpha/sideslip/bank), not both"));
         }
+        let reference = match f.reference {
+            None => prev.reference,
+            Some(ReferenceFile::Launch) => Reference::Launch,
+            Some(ReferenceFile::LocalHorizontal) => Reference::LocalHorizontal,
+            Some(ReferenceFile::Velocity) => Reference::Velocity,
+            Some(ReferenceFile::RelativeVelocity) => Reference::RelativeVelocity,
+        };
+        if has_a && f.reference.is_some() {
+            return Err(self.err(
+                &p.key("reference"),
+                "a reference frame goes with Euler angles (roll/yaw/pitch); aerodynamic angles are about the air-relative velocity",
+            ));
+        }
         let (mode, given, names) = if has_a {
             (
                 SteeringMode::Aerodynamic,
                 aero,
                 ["alpha", "sideslip", "bank"],
             )
-        } else {
+        } else if has_e {
             (SteeringMode::Euler, euler, ["roll", "yaw", "pitch"])
-        };
-        let mut angles = if prev.mode == mode && (has_a || has_e) {
-            prev.angles.clone().map(|mut a| {
-                a.c0 = None;
-                a
-            })
-        } else if has_a || has_e {
-            [AnglePoly::hold(), AnglePoly::hold(), AnglePoly::hold()]
         } else {
-            return Ok(inherit_steering(prev));
+            let mut s = inherit_steering(prev);
+            s.reference = reference;
+            return Ok(s);
+        };
+        let mut angles = if prev.mode == mode {
+            prev.angles.clone().map(|a| a.inherited())
+        } else {
+            [AngleLaw::hold(), AngleLaw::hold(), AngleLaw::hold()]
         };
         for i in 0..3 {
-            if let Some(pf) = given[i] {
-                angles[i] = self.poly(pf, &p.key(names[i]))?;
+            if let Some(af) = given[i] {
+                let pitch = mode == SteeringMode::Euler && i == 2;
+                angles[i] = self.angle(af, &p.key(names[i]), pitch)?;
             }
         }
-        Ok(Steering { mode, angles })
+        if matches!(angles[2], AngleLaw::Tangent(_))
+            && mode == SteeringMode::Euler
+            && f.reference.is_some_and(|r| r != ReferenceFile::Launch)
+        {
+            return Err(self.err(
+                &p.key("reference"),
+                "a tangent pitch flies in the local horizon fixed at the phase start; leave reference out",
+            ));
+        }
+        Ok(Steering {
+            mode,
+            reference,
+            angles,
+        })
     }
 
     fn phases(&self, f: &ProblemFile, vehicles: &[Vehicle]) -> Result<Vec<Phase>, InputError> {
@@ -831,10 +1120,8 @@ fn extrapolate(e: Option<ExtrapolateFile>) -> Extrapolate {
 fn inherit_steering(prev: &Steering) -> Steering {
     Steering {
         mode: prev.mode,
-        angles: prev.angles.clone().map(|mut a| {
-            a.c0 = None;
-            a
-        }),
+        reference: prev.reference,
+        angles: prev.angles.clone().map(|a| a.inherited()),
     }
 }
 

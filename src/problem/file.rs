@@ -159,22 +159,55 @@ pub struct WindTableFile {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct LaunchFile {
-    /// Geodetic latitude.
-    pub latitude_deg: f64,
-    /// Longitude, east positive.
-    pub longitude_deg: f64,
-    /// Altitude above the spheroid.
-    #[serde(default)]
-    pub altitude_m: f64,
-    /// Launch-frame downrange direction, from north.
-    pub azimuth_deg: f64,
-    /// Initial inertial speed; absent = at rest on the rotating planet.
+    /// Geodetic latitude (not with `orbit`).
+    pub latitude_deg: Option<f64>,
+    /// Longitude, east positive (not with `orbit`).
+    pub longitude_deg: Option<f64>,
+    /// Altitude above the spheroid (not with `orbit`; default 0).
+    pub altitude_m: Option<f64>,
+    /// Launch-frame downrange direction, from north (with `orbit`: default
+    /// the inertial velocity's heading).
+    pub azimuth_deg: Option<f64>,
+    /// Initial inertial speed; absent (and no `speed_relative_mps`) = at rest
+    /// on the rotating planet.
     pub speed_inertial_mps: Option<f64>,
-    /// Initial inertial flight-path angle above the local horizontal (with `speed_inertial_mps`).
-    #[serde(default)]
-    pub flight_path_angle_deg: f64,
-    /// Initial inertial heading from north (with `speed_inertial_mps`; default: the azimuth).
+    /// Initial planet-relative speed (an aircraft's airspeed without wind).
+    pub speed_relative_mps: Option<f64>,
+    /// Initial flight-path angle above the local horizontal (inertial or
+    /// planet-relative, as the speed given).
+    pub flight_path_angle_deg: Option<f64>,
+    /// Initial heading from north, as the speed given (default: the azimuth).
     pub heading_deg: Option<f64>,
+    /// An initial state in orbit instead of a site.
+    pub orbit: Option<OrbitFile>,
+}
+
+/// `[launch.orbit]`: the initial state from osculating elements: the size
+/// and shape as `semi_major_axis_m` and `eccentricity`, or as
+/// `apogee_altitude_m` and `perigee_altitude_m` (above the equatorial
+/// radius); angles inertial (RAAN from the x axis, Greenwich at t = 0).
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrbitFile {
+    /// Semi-major axis.
+    pub semi_major_axis_m: Option<f64>,
+    /// Eccentricity, 0 to below 1.
+    pub eccentricity: Option<f64>,
+    /// Apogee altitude (with `perigee_altitude_m`).
+    pub apogee_altitude_m: Option<f64>,
+    /// Perigee altitude (with `apogee_altitude_m`).
+    pub perigee_altitude_m: Option<f64>,
+    /// Inclination.
+    pub inclination_deg: f64,
+    /// Right ascension of the ascending node.
+    #[serde(default)]
+    pub raan_deg: f64,
+    /// Argument of perigee.
+    #[serde(default)]
+    pub argument_of_perigee_deg: f64,
+    /// True anomaly.
+    #[serde(default)]
+    pub true_anomaly_deg: f64,
 }
 
 /// `[[vehicle]]`: one stage stack.
@@ -449,42 +482,73 @@ where
 #[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SteeringFile {
+    /// The frame of the Euler angles (inherited; default the launch frame).
+    pub reference: Option<ReferenceFile>,
     /// Euler roll.
-    pub roll: Option<PolyFile>,
-    /// Euler yaw.
-    pub yaw: Option<PolyFile>,
-    /// Euler pitch (0 = launch vertical, −90 = horizontal downrange).
-    pub pitch: Option<PolyFile>,
+    pub roll: Option<AngleFile>,
+    /// Euler yaw (positive to the right of forward).
+    pub yaw: Option<AngleFile>,
+    /// Euler pitch (launch frame: 0 = launch vertical, −90 = horizontal
+    /// downrange; other frames: the angle above their horizontal).
+    pub pitch: Option<AngleFile>,
     /// Angle of attack.
-    pub alpha: Option<PolyFile>,
+    pub alpha: Option<AngleFile>,
     /// Sideslip.
-    pub sideslip: Option<PolyFile>,
+    pub sideslip: Option<AngleFile>,
     /// Bank angle.
-    pub bank: Option<PolyFile>,
+    pub bank: Option<AngleFile>,
 }
 
-/// angle_deg = c0 + c1·y + c2·y² + c3·y³ with y = `variable` in its key's unit;
-/// without `c0` the angle continues from the previous phase.
-#[derive(Clone, Debug, Deserialize, Serialize)]
+/// The frames Euler angles can be measured in.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ReferenceFile {
+    /// The launch frame (x up, z downrange at lift-off), fixed.
+    Launch,
+    /// The local horizon, in the launch plane.
+    LocalHorizontal,
+    /// The inertial velocity.
+    Velocity,
+    /// The planet-relative velocity.
+    RelativeVelocity,
+}
+
+/// One steering angle, in degrees: a polynomial
+/// `c0 + c1·y + c2·y² + c3·y³` in `variable` y (in its key's unit; without
+/// `c0` the angle continues from the previous phase), or with `values` the
+/// piecewise-linear table through (`values[i]`, `angles_deg[i]`), or (pitch
+/// only) the bilinear-tangent law tan θ = (a + b·t)/(c + d·t).
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
-pub struct PolyFile {
+pub struct AngleFile {
     /// Independent variable (default `time_since_phase_s`).
     #[serde(default = "default_poly_var")]
     pub variable: String,
     /// Constant term; absent: continue from the previous phase.
     pub c0: Option<f64>,
     /// Linear coefficient.
-    #[serde(default)]
-    pub c1: f64,
+    pub c1: Option<f64>,
     /// Quadratic coefficient.
-    #[serde(default)]
-    pub c2: f64,
+    pub c2: Option<f64>,
     /// Cubic coefficient.
-    #[serde(default)]
-    pub c3: f64,
+    pub c3: Option<f64>,
+    /// Table: breakpoints of the variable, increasing.
+    pub values: Option<Vec<f64>>,
+    /// Table: the angle at each breakpoint.
+    pub angles_deg: Option<Vec<f64>>,
+    /// Table: beyond the breakpoints, `clamp` (default) or `linear`.
+    pub extrapolate: Option<ExtrapolateFile>,
+    /// Tangent law: a.
+    pub a: Option<f64>,
+    /// Tangent law: b (1/s).
+    pub b: Option<f64>,
+    /// Tangent law: c (default 1).
+    pub c: Option<f64>,
+    /// Tangent law: d (1/s, default 0).
+    pub d: Option<f64>,
 }
 
-fn default_poly_var() -> String {
+pub(crate) fn default_poly_var() -> String {
     "time_since_phase_s".to_string()
 }
 

@@ -232,12 +232,12 @@ pub fn to_problem_file(name: &str, value: &Value) -> Result<ProblemFile, InputEr
                 let k = key(&format!("steering.{axis}"));
                 let var = c.var(p.first(), &k)?;
                 let cs = c.nums(p.get(1), &k)?;
-                *slot = Some(PolyFile {
+                *slot = Some(AngleFile {
                     variable: var.key().to_string(),
-                    c0: None,
-                    c1: cs.first().copied().unwrap_or(0.0),
-                    c2: cs.get(1).copied().unwrap_or(0.0),
-                    c3: cs.get(2).copied().unwrap_or(0.0),
+                    c1: Some(cs.first().copied().unwrap_or(0.0)),
+                    c2: Some(cs.get(1).copied().unwrap_or(0.0)),
+                    c3: Some(cs.get(2).copied().unwrap_or(0.0)),
+                    ..AngleFile::default()
                 });
             }
             pf.steering = Some(sf);
@@ -336,13 +336,15 @@ pub fn to_problem_file(name: &str, value: &Value) -> Result<ProblemFile, InputEr
             ..Default::default()
         },
         launch: LaunchFile {
-            latitude_deg: ival("latitude"),
-            longitude_deg: ival("longitude"),
-            altitude_m: ival("altitude"),
-            azimuth_deg: ival("azimuth"),
+            latitude_deg: Some(ival("latitude")),
+            longitude_deg: Some(ival("longitude")),
+            altitude_m: Some(ival("altitude")),
+            azimuth_deg: Some(ival("azimuth")),
             speed_inertial_mps: None,
-            flight_path_angle_deg: 0.0,
+            speed_relative_mps: None,
+            flight_path_angle_deg: None,
             heading_deg: None,
+            orbit: None,
         },
         vehicles,
         phases: out_phases,

@@ -30,9 +30,27 @@ pub struct Launch {
     pub altitude_m: f64,
     /// Launch azimuth (downrange direction, from north), rad.
     pub azimuth_rad: f64,
-    /// Initial inertial velocity in local (north, east, up) axes; `None` = at
-    /// rest on the rotating planet.
-    pub velocity_neu_mps: Option<[f64; 3]>,
+    /// The initial velocity.
+    pub velocity: InitialVelocity,
+}
+
+/// How the first phase starts moving.
+#[derive(Clone, Debug, PartialEq)]
+pub enum InitialVelocity {
+    /// At rest on the rotating planet.
+    AtRest,
+    /// Inertial velocity in local (north, east, up) axes.
+    Inertial([f64; 3]),
+    /// Planet-relative velocity in local (north, east, up) axes.
+    Relative([f64; 3]),
+    /// Position and velocity from orbit elements (inertial, m and m/s);
+    /// the site is where the position is.
+    Orbit {
+        /// Inertial position.
+        position_m: [f64; 3],
+        /// Inertial velocity.
+        velocity_mps: [f64; 3],
+    },
 }
 
 /// Wind relative to the rotating planet, in local (north, east, up) axes.

@@ -5,9 +5,9 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::orbit;
-use super::steering::{self, ResolvedPoly};
-use crate::models::aero::Axis;
+use super::steering::{self, Frame, ResolvedLaw};
 use crate::models::aero::bracket;
+use crate::models::aero::{Axis, Table};
 use crate::models::atmosphere::{AtmState, Atmosphere};
 use crate::models::planet::Planet;
 use crate::models::propulsion::{PropulsionSet, Vehicle};
@@ -41,8 +41,14 @@ pub struct PhaseRt<'a> {
     pub propulsion: &'a PropulsionSet,
     /// Euler or aerodynamic steering.
     pub mode: SteeringMode,
-    /// The three steering polynomials, c0 resolved.
-    pub polys: [ResolvedPoly; 3],
+    /// The three steering laws, polynomials' c0 resolved.
+    pub laws: [ResolvedLaw; 3],
+    /// The angle tables of the laws that are tables.
+    pub angle_tables: &'a [Option<Table>; 3],
+    /// The frame of Euler angles.
+    pub frame: Frame,
+    /// When a tangent pitch's denominator reaches zero (infinite: never).
+    pub singular_after_s: f64,
     /// Commanded throttle.
     pub throttle: &'a ThrottleLaw,
     /// The least throttle the law and the autothrottles may give.
@@ -307,12 +313,83 @@ impl Ctx {
         self.r / self.r.norm()
     }
 
+    /// The angle (rad) a law commands now.
+    #[inline]
+    fn law_rad(&self, env: &Env, ph: &PhaseRt, law: &ResolvedLaw) -> f64 {
+        match law {
+            ResolvedLaw::Poly(p) => p.eval_rad(self.value(p.var, env)),
+            ResolvedLaw::Table { k, axis } => match &ph.angle_tables[*k] {
+                Some(t) => {
+                    let segments = ph.frozen.then(|| std::slice::from_ref(&ph.segments[*axis]));
+                    t.eval_in(|v| self.value(v, env), segments).to_radians()
+                }
+                None => 0.0,
+            },
+            ResolvedLaw::Tangent(t) => t.pitch_rad(self.t_phase),
+        }
+    }
+
+    /// The local horizon here, fixed for a phase that starts here: x up, z
+    /// the horizontal inertial velocity's direction (the launch plane's
+    /// downrange direction when there is none).
+    pub fn phase_start_rows(&self, env: &Env) -> Matrix3<f64> {
+        let horizon = self.frame_rows(env, &Frame::LocalHorizontal);
+        let z = Vector3::new(horizon[(2, 0)], horizon[(2, 1)], horizon[(2, 2)]);
+        let up = self.up();
+        let horizontal = self.v - up * self.v.dot(&up);
+        if horizontal.norm() < 1e-3 {
+            return horizon;
+        }
+        steering::frame_rows(&up, &horizontal, &z)
+    }
+
+    /// The rows of a frame Euler angles are measured in, here.
+    pub fn frame_rows(&self, env: &Env, frame: &Frame) -> Matrix3<f64> {
+        let up = self.up();
+        let z_launch = Vector3::new(
+            env.launch_axes[(2, 0)],
+            env.launch_axes[(2, 1)],
+            env.launch_axes[(2, 2)],
+        );
+        let y_launch = Vector3::new(
+            env.launch_axes[(1, 0)],
+            env.launch_axes[(1, 1)],
+            env.launch_axes[(1, 2)],
+        );
+        let horizon = || steering::frame_rows(&up, &z_launch, &up.cross(&y_launch));
+        match frame {
+            Frame::Launch => env.launch_axes,
+            Frame::LocalHorizontal => horizon(),
+            Frame::Velocity => steering::along_rows(&up, &self.v, &horizon()),
+            Frame::RelativeVelocity => steering::along_rows(&up, &self.v_rel, &horizon()),
+            Frame::Fixed(m) => *m,
+        }
+    }
+
     /// Attitude from the steering law, then α, β, bank.
     pub fn attitude(&mut self, env: &Env, ph: &PhaseRt) {
-        let a0 = ph.polys[0].eval_rad(self.value(ph.polys[0].var, env));
-        let a1 = ph.polys[1].eval_rad(self.value(ph.polys[1].var, env));
-        let a2 = ph.polys[2].eval_rad(self.value(ph.polys[2].var, env));
+        let a0 = self.law_rad(env, ph, &ph.laws[0]);
+        let a1 = self.law_rad(env, ph, &ph.laws[1]);
+        let a2 = self.law_rad(env, ph, &ph.laws[2]);
         match ph.mode {
+            SteeringMode::Euler if ph.frame != Frame::Launch => {
+                // Pitch above the frame's horizontal: the launch-frame form
+                // has it from "up".
+                let bl = steering::body_from_launch(a0, a1, a2 - std::f64::consts::FRAC_PI_2);
+                self.body = bl * self.frame_rows(env, &ph.frame);
+                self.body_euler = None;
+                let (r, y, p) =
+                    steering::euler_from_body_launch(&(self.body * env.launch_axes.transpose()));
+                self.euler = [r, y, p];
+                self.steered_sideslip_bank = None;
+                let vb = self.body * self.v_air;
+                let n = vb.x.hypot(vb.z);
+                (self.alpha, self.alpha_sin_cos) = if self.airspeed > 1e-9 && n > 0.0 {
+                    (vb.z.atan2(vb.x), (vb.z / n, vb.x / n))
+                } else {
+                    (0.0, (0.0, 1.0))
+                };
+            }
             SteeringMode::Euler => {
                 if self.body_euler != Some([a0, a1, a2]) {
                     let bl = steering::body_from_launch(a0, a1, a2);

@@ -33,10 +33,12 @@ mod switches;
 use nalgebra::{Matrix3, Vector3};
 
 use crate::models::aero::Axis;
+use crate::models::aero::{Extrapolate, Table};
 use crate::models::propulsion::PropulsionSet;
-use crate::problem::Problem;
+use crate::problem::{InitialVelocity, Problem};
+use crate::state::{AngleLaw, Reference};
 use ctx::{Ctx, Env, PhaseRt, Quad, Y};
-use steering::ResolvedPoly;
+use steering::{Frame, ResolvedLaw, ResolvedPoly};
 
 pub use reuse::{Kept, PhaseStart};
 pub use run::{
@@ -64,6 +66,10 @@ struct PhaseSetup {
     axes: Vec<Axis>,
     /// How many of `axes` are aerodynamic.
     n_aero_axes: usize,
+    /// The angle tables of the steering laws that are tables, and the
+    /// index of each one's axis in `axes`.
+    angle_tables: [Option<Table>; 3],
+    angle_axes: [usize; 3],
     /// Per axis: the first axis with the same variable and breakpoints (its
     /// segment always equals that one's, so only the first is watched).
     axis_primary: Vec<usize>,
@@ -90,12 +96,23 @@ impl Simulator {
         let p = &problem.planet;
         let l = &problem.launch;
         let (lat, lon, az) = (l.latitude_rad, l.longitude_rad, l.azimuth_rad);
-        let r0 = p.geodetic_to_fixed(lat, lon, l.altitude_m);
-        let v0 = match l.velocity_neu_mps {
-            None => p.omega().cross(&r0),
-            Some([n, e, u]) => {
-                let (north, east, up) = crate::models::planet::Planet::ned_axes(lat, lon);
-                north * n + east * e + up * u
+        let neu = |[n, e, u]: [f64; 3]| {
+            let (north, east, up) = crate::models::planet::Planet::ned_axes(lat, lon);
+            north * n + east * e + up * u
+        };
+        let (r0, v0) = match l.velocity {
+            InitialVelocity::Orbit {
+                position_m,
+                velocity_mps,
+            } => (Vector3::from(position_m), Vector3::from(velocity_mps)),
+            ref other => {
+                let r0 = p.geodetic_to_fixed(lat, lon, l.altitude_m);
+                let v0 = match other {
+                    InitialVelocity::Inertial(v) => neu(*v),
+                    InitialVelocity::Relative(v) => p.omega().cross(&r0) + neu(*v),
+                    _ => p.omega().cross(&r0),
+                };
+                (r0, v0)
             }
         };
         let (sl, cl) = lat.sin_cos();
@@ -121,6 +138,28 @@ impl Simulator {
             if let Some(t) = ph.throttle.table() {
                 axes.extend(t.axes.iter().cloned());
             }
+            let mut angle_axes = [0; 3];
+            let angle_tables: [Option<Table>; 3] =
+                std::array::from_fn(|k| match &ph.steering.angles[k] {
+                    AngleLaw::Table(t) => {
+                        let axis = Axis {
+                            var: t.var,
+                            breakpoints: t.breakpoints.clone(),
+                        };
+                        angle_axes[k] = axes.len();
+                        axes.push(axis.clone());
+                        Some(Table {
+                            axes: vec![axis],
+                            data: t.angles_deg.clone(),
+                            extrapolate: if t.linear {
+                                Extrapolate::Linear
+                            } else {
+                                Extrapolate::Clamp
+                            },
+                        })
+                    }
+                    _ => None,
+                });
             let axis_primary = (0..axes.len())
                 .map(|k| axes.iter().position(|a| *a == axes[k]).unwrap_or(k))
                 .collect();
@@ -136,6 +175,8 @@ impl Simulator {
                 propulsion: PropulsionSet::new(&engines),
                 axes,
                 n_aero_axes,
+                angle_tables,
+                angle_axes,
                 axis_primary,
                 structure_mass_kg: v.structure_mass_kg - dropped,
             });
@@ -200,29 +241,54 @@ impl Simulator {
             if pi == 0 || phase.reload_propellant {
                 y[6] = vehicle.propellant_mass_kg;
             }
-            // Resolve c0 of each angle for continuity with the previous phase.
+            // Resolve c0 of each angle for continuity with the previous phase,
+            // in the frame this phase flies its Euler angles in.
             let mut k = Ctx::default();
             k.kinematics(&self.env, setup.structure_mass_kg, t, 0.0, &y);
+            let tangent = matches!(phase.steering.angles[2], AngleLaw::Tangent(_))
+                && phase.steering.mode == crate::state::SteeringMode::Euler;
+            let frame = if tangent {
+                Frame::Fixed(k.phase_start_rows(&self.env))
+            } else {
+                match phase.steering.reference {
+                    Reference::Launch => Frame::Launch,
+                    Reference::LocalHorizontal => Frame::LocalHorizontal,
+                    Reference::Velocity => Frame::Velocity,
+                    Reference::RelativeVelocity => Frame::RelativeVelocity,
+                }
+            };
             let prev_angles = match (&prev, phase.steering.mode) {
                 (None, _) => [0.0; 3],
-                (Some(p), crate::state::SteeringMode::Euler) => p.euler,
+                (Some(p), crate::state::SteeringMode::Euler) if frame == Frame::Launch => p.euler,
+                (Some(p), crate::state::SteeringMode::Euler) => {
+                    let rows = k.frame_rows(&self.env, &frame);
+                    let (r, yw, pt) =
+                        steering::euler_from_body_launch(&(p.body * rows.transpose()));
+                    [r, yw, pt + std::f64::consts::FRAC_PI_2]
+                }
                 (Some(p), crate::state::SteeringMode::Aerodynamic) => {
                     let (sideslip, bank) = p.sideslip_bank();
                     [p.alpha, sideslip, bank]
                 }
             };
-            let polys: [ResolvedPoly; 3] = std::array::from_fn(|i| {
-                let a = &phase.steering.angles[i];
-                let scale = a.var.display_scale();
-                let c0 = a.c0.unwrap_or_else(|| {
-                    let y_start = k.value(a.var, &self.env) * scale;
-                    prev_angles[i].to_degrees() - a.varying_deg(y_start)
-                });
-                ResolvedPoly {
-                    var: a.var,
-                    scale,
-                    c: [c0, a.c[0], a.c[1], a.c[2]],
+            let laws: [ResolvedLaw; 3] = std::array::from_fn(|i| match &phase.steering.angles[i] {
+                AngleLaw::Poly(a) => {
+                    let scale = a.var.display_scale();
+                    let c0 = a.c0.unwrap_or_else(|| {
+                        let y_start = k.value(a.var, &self.env) * scale;
+                        prev_angles[i].to_degrees() - a.varying_deg(y_start)
+                    });
+                    ResolvedLaw::Poly(ResolvedPoly {
+                        var: a.var,
+                        scale,
+                        c: [c0, a.c[0], a.c[1], a.c[2]],
+                    })
                 }
+                AngleLaw::Table(_) => ResolvedLaw::Table {
+                    k: i,
+                    axis: setup.angle_axes[i],
+                },
+                AngleLaw::Tangent(t) => ResolvedLaw::Tangent(*t),
             });
             let propulsion = &setup.propulsion;
             let ph = PhaseRt {
@@ -230,7 +296,15 @@ impl Simulator {
                 structure_mass_kg: setup.structure_mass_kg,
                 propulsion,
                 mode: phase.steering.mode,
-                polys,
+                laws,
+                angle_tables: &setup.angle_tables,
+                frame,
+                singular_after_s: match &phase.steering.angles[2] {
+                    AngleLaw::Tangent(t) if tangent => {
+                        t.singular_after_s().unwrap_or(f64::INFINITY)
+                    }
+                    _ => f64::INFINITY,
+                },
                 throttle: &phase.throttle,
                 min_throttle: phase.min_throttle,
                 max_sensed_acceleration_mps2: phase.max_sensed_acceleration_mps2,

@@ -348,6 +348,12 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             self.run,
         )?;
         self.sim.check(&self.phase.name, &self.next)?;
+        if self.next.tp >= self.ph.singular_after_s {
+            return Err(SimError::SteeringSingular {
+                phase: self.phase.name.clone(),
+                time_s: self.ph.singular_after_s,
+            });
+        }
         if self.phase.locate_switches {
             self.sim.switches(&self.ph, &self.next, &mut self.pending);
         }

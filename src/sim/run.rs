@@ -61,6 +61,17 @@ pub enum SimError {
         /// The step limit.
         limit: usize,
     },
+    /// A bilinear-tangent pitch whose denominator c + d·t reached zero: the
+    /// commanded attitude flips by 180°.
+    #[error(
+        "phase '{phase}', steering.pitch: the tangent law's denominator c + d·t reaches zero {time_s:.3} s into the phase, where the pitch would flip by 180°: keep d > −c / (the phase's duration)"
+    )]
+    SteeringSingular {
+        /// Phase name.
+        phase: String,
+        /// Time since the phase began.
+        time_s: f64,
+    },
     /// Table segments or the autothrottle switched more often in one phase
     /// than the safety limit (a mode chattering on its boundary).
     #[error("more than {limit} mode switches in phase '{phase}' (chattering at t = {time_s} s)")]

@@ -28,6 +28,79 @@ impl ResolvedPoly {
     }
 }
 
+/// How the loop flies one angle law.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ResolvedLaw {
+    /// A polynomial, c0 resolved.
+    Poly(ResolvedPoly),
+    /// The angle table of law `k` of the phase (see `PhaseRt::angle_tables`),
+    /// its axis at `axis` among the phase's axes.
+    Table {
+        /// Which of the three laws.
+        k: usize,
+        /// Its axis's index among the phase's table axes.
+        axis: usize,
+    },
+    /// The bilinear-tangent pitch.
+    Tangent(crate::state::Tangent),
+}
+
+/// The frame Euler angles are flown in (rows x "up", y, z "forward").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Frame {
+    /// The launch frame (its pitch 0 = up).
+    Launch,
+    /// The local horizon in the launch plane (pitch above the horizontal).
+    LocalHorizontal,
+    /// The inertial velocity (pitch above it).
+    Velocity,
+    /// The planet-relative velocity (pitch above it).
+    RelativeVelocity,
+    /// A frame fixed for the phase (rows), pitch above its horizontal.
+    Fixed(Matrix3<f64>),
+}
+
+/// Frame rows from an "up" direction and a "forward" direction, forward
+/// made perpendicular to up; `fallback` forward when it is along up.
+pub fn frame_rows(
+    up: &Vector3<f64>,
+    forward: &Vector3<f64>,
+    fallback: &Vector3<f64>,
+) -> Matrix3<f64> {
+    let x = up.normalize();
+    let mut z = forward - x * forward.dot(&x);
+    if z.norm() < 1e-9 * forward.norm().max(1e-300) || z.norm() == 0.0 {
+        z = fallback - x * fallback.dot(&x);
+    }
+    let z = z.normalize();
+    let y = z.cross(&x);
+    Matrix3::from_rows(&[x.transpose(), y.transpose(), z.transpose()])
+}
+
+/// Frame rows with "forward" along `forward` and "up" the vertical `up`
+/// made perpendicular to it (a velocity frame); the local horizon frame
+/// when `forward` vanishes.
+pub fn along_rows(
+    up: &Vector3<f64>,
+    forward: &Vector3<f64>,
+    horizon: &Matrix3<f64>,
+) -> Matrix3<f64> {
+    let n = forward.norm();
+    if n < 1e-9 {
+        return *horizon;
+    }
+    let z = forward / n;
+    let mut x = up - z * up.dot(&z);
+    if x.norm() < 1e-12 {
+        // Straight up or down: the horizon's forward turned up.
+        x = Vector3::new(horizon[(2, 0)], horizon[(2, 1)], horizon[(2, 2)]);
+        x -= z * x.dot(&z);
+    }
+    let x = x.normalize();
+    let y = z.cross(&x);
+    Matrix3::from_rows(&[x.transpose(), y.transpose(), z.transpose()])
+}
+
 /// `[BL]`: rows are the body axes in launch-frame components, for Euler angles
 /// applied pitch (about y_L) first, then yaw (about z), then roll (about x_B).
 /// With roll = yaw = 0: x_B = cos θ x_L − sin θ z_L.

@@ -5,5 +5,5 @@
 pub mod steering;
 pub mod vars;
 
-pub use steering::{AnglePoly, Steering, SteeringMode};
+pub use steering::{AngleLaw, AnglePoly, AngleTable, Reference, Steering, SteeringMode, Tangent};
 pub use vars::{Level, N_VARS, Var};
