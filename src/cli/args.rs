@@ -177,6 +177,8 @@ pub enum Command {
     },
     /// List the state variables (keys with units) usable for steering, tables, events and constraints.
     Variables,
+    /// List the planet presets and their constants (radii, μ, J2–J4, rotation rate).
+    Planets,
 }
 
 /// `--method`: one of the optimization methods.

@@ -97,6 +97,7 @@ pub fn run() -> Result<Exit, CliError> {
             group,
         } => plot::run(&file, &out, &format.0, x.as_deref(), &y, group.as_deref()),
         Command::Variables => variables::run(),
+        Command::Planets => variables::planets(),
     }
 }
 

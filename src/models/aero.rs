@@ -220,6 +220,14 @@ impl Coefficients {
         self.tables().into_iter().flat_map(|t| t.axes.iter())
     }
 
+    /// The tables' names, in the order of [`Coefficients::tables`].
+    pub fn names(&self) -> [&'static str; 3] {
+        match self {
+            Coefficients::LiftDrag { .. } => ["cd", "cl", "cy"],
+            Coefficients::AxialNormal { .. } => ["ca", "cn", "cy"],
+        }
+    }
+
     /// All tables, for dependency checks.
     pub fn tables(&self) -> [&Table; 3] {
         match self {

@@ -12,7 +12,7 @@ use std::io::Write;
 
 use serde_json::{Map, Value, json};
 
-use crate::sim::{Run, Snapshot};
+use crate::sim::{Run, Snapshot, TableEdge};
 use crate::state::Var;
 
 /// A JSON number, or null when `x` is not finite.
@@ -69,12 +69,49 @@ pub fn state_json(s: &Snapshot) -> Value {
     Value::Object(m)
 }
 
-/// The run as a JSON document: `status`, `phases` (name, end_reason, steps, end), `final`.
+/// A table edge as JSON: the table, the axis, its range, how far below
+/// and above it went and for how long (in the axis key's unit).
+pub fn table_edge_json(phase: &str, e: &TableEdge) -> Value {
+    let k = e.axis.display_scale();
+    json!({
+        "phase": phase,
+        "table": e.table,
+        "axis": e.axis.key(),
+        "range": [json_number(e.range.0 * k), json_number(e.range.1 * k)],
+        "below": json_number(e.below * k),
+        "above": json_number(e.above * k),
+        "duration_s": json_number(e.duration_s),
+        "first_time_s": json_number(e.first_time_s),
+    })
+}
+
+/// What a run says besides its states: its warnings, then one line per
+/// table lookup that left its table.
+pub fn notes(run: &Run) -> Vec<String> {
+    run.warnings()
+        .map(str::to_string)
+        .chain(
+            run.table_edges()
+                .map(|(phase, e)| format!("phase '{phase}': {e}")),
+        )
+        .collect()
+}
+
+/// The run as a JSON document: `status`, `phases` (name, end_reason, steps,
+/// end, table_edges, warnings), `final`, `warnings` and `table_edges` of
+/// the whole run.
 pub fn run_json(source: &str, run: &Run) -> Value {
     let phases: Vec<Value> = run
         .phases
         .iter()
-        .map(|p| json!({ "name": p.name, "end_reason": p.reason.to_string(), "steps": p.steps, "end": state_json(&p.end) }))
+        .map(|p| {
+            json!({
+                "name": p.name, "end_reason": p.reason.to_string(), "steps": p.steps,
+                "end": state_json(&p.end),
+                "table_edges": p.table_edges.iter().map(|e| table_edge_json(&p.name, e)).collect::<Vec<_>>(),
+                "warnings": p.warnings,
+            })
+        })
         .collect();
     json!({
         "source": source,
@@ -82,6 +119,8 @@ pub fn run_json(source: &str, run: &Run) -> Value {
         "evaluations": run.evaluations,
         "phases": phases,
         "final": run.final_state().map_or(Value::Null, state_json),
+        "warnings": run.warnings().collect::<Vec<_>>(),
+        "table_edges": run.table_edges().map(|(ph, e)| table_edge_json(ph, e)).collect::<Vec<_>>(),
     })
 }
 
@@ -104,6 +143,9 @@ pub fn summary(run: &Run) -> String {
         );
     }
     s += &format!("status: {}\n", run.status.name());
+    for note in notes(run) {
+        s += &format!("note: {note}\n");
+    }
     s
 }
 

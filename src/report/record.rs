@@ -224,6 +224,10 @@ pub struct SolveRecord {
     /// Why the reported point could not be flown again, if it could not.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub run_error: Option<String>,
+    /// What the flight at the reported point says besides its states:
+    /// warnings, and table lookups that left their tables.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
     /// Wall-clock time of the solve.
     #[serde(with = "nullable")]
     pub wall_time_s: f64,
@@ -296,6 +300,7 @@ impl SolveRecord {
             history: with_history.then(|| sol.history.iter().map(Into::into).collect()),
             final_state: state,
             run_error: flown.run.as_ref().err().map(|e| e.to_string()),
+            notes: run.map(super::notes).unwrap_or_default(),
             wall_time_s,
         }
     }
@@ -317,6 +322,7 @@ impl SolveRecord {
             history: None,
             final_state: None,
             run_error: None,
+            notes: Vec::new(),
             wall_time_s,
         }
     }
@@ -485,6 +491,7 @@ mod tests {
                         .collect(),
                 ),
                 run_error: None,
+                notes: Vec::new(),
                 wall_time_s: 0.1,
             },
         }

@@ -75,6 +75,9 @@ pub fn result_table(r: &SolveRecord) -> String {
     if let Some(e) = &r.run_error {
         s += &format!("\nthe reported point could not be flown again: {e}\n");
     }
+    for note in &r.notes {
+        s += &format!("note: {note}\n");
+    }
     s
 }
 

@@ -558,7 +558,11 @@ impl Ctx {
             } else {
                 eta_c
             };
-            return if self.q_pa > q_max { a.min(eta_q) } else { a };
+            return if self.q_pa > q_max && eta_q < a {
+                eta_q
+            } else {
+                a
+            };
         }
         let [lim_a, lim_q] = ph.limiting;
         let eta_a = if accel_on && lim_a {
@@ -577,10 +581,13 @@ impl Ctx {
                 prop.onset(ref_a, a_max, &self.aero_body_n, p, m)
             };
         }
+        // Off, the limit switches on where q exceeds it and the throttle it
+        // asks for is below what the command and the other limit give (where
+        // that throttle would let q fall anyway, it stays off).
         self.throttle_switch[DYNAMIC_PRESSURE_LIMIT] = if lim_q {
             eta_q - ref_q
         } else {
-            self.q_pa - q_max
+            ((self.q_pa - q_max) / q_max).min(ref_q - eta_q)
         };
         match (lim_a, lim_q) {
             (false, false) => eta_c,
@@ -636,8 +643,11 @@ impl Ctx {
     pub fn integrands(&self, ph: &PhaseRt) -> [f64; Quad::N] {
         let m = self.mass_kg;
         let speed = self.v.norm();
+        // At rest the speed grows along the acceleration.
         let v_hat = if speed > 0.0 {
             self.v / speed
+        } else if self.accel.norm() > 0.0 {
+            self.accel / self.accel.norm()
         } else {
             Vector3::zeros()
         };

@@ -43,7 +43,7 @@ use steering::{Frame, ResolvedLaw, ResolvedPoly};
 pub use reuse::{Kept, PhaseStart};
 pub use run::{
     DIVERGED_SPEED_MPS, EndReason, PhaseOutcome, Run, RunOptions, RunStatus, SimError, Snapshot,
-    TrajectoryPoint,
+    TableEdge, TrajectoryPoint,
 };
 
 /// An immutable, compiled problem; cheap to run many times, shareable across threads.
@@ -73,6 +73,8 @@ struct PhaseSetup {
     /// Per axis: the first axis with the same variable and breakpoints (its
     /// segment always equals that one's, so only the first is watched).
     axis_primary: Vec<usize>,
+    /// Per axis: the table it belongs to, for reports.
+    axis_tables: Vec<String>,
     /// The vehicle's structure after the masses dropped so far.
     structure_mass_kg: f64,
 }
@@ -134,9 +136,18 @@ impl Simulator {
             let v = &problem.vehicles[ph.vehicle];
             let engines: Vec<_> = ph.engines.iter().map(|&e| v.engines[e].clone()).collect();
             let mut axes: Vec<Axis> = v.aero.axes().cloned().collect();
+            let mut axis_tables: Vec<String> = Vec::with_capacity(axes.len());
+            for (name, t) in v.aero.names().into_iter().zip(v.aero.tables()) {
+                axis_tables.extend(
+                    t.axes
+                        .iter()
+                        .map(|_| format!("vehicle '{}' aero.{name}", v.name)),
+                );
+            }
             let n_aero_axes = axes.len();
             if let Some(t) = ph.throttle.table() {
                 axes.extend(t.axes.iter().cloned());
+                axis_tables.push(format!("phase '{}' throttle", ph.name));
             }
             let mut angle_axes = [0; 3];
             let angle_tables: [Option<Table>; 3] =
@@ -178,6 +189,7 @@ impl Simulator {
                 angle_tables,
                 angle_axes,
                 axis_primary,
+                axis_tables,
                 structure_mass_kg: v.structure_mass_kg - dropped,
             });
         }

@@ -9,9 +9,9 @@ use super::events::{Ev, EvKind, crossed, is_time, locate, quadratic_root};
 use super::switches::{AxisHistory, Split};
 use super::{
     DIVERGED_SPEED_MPS, EndReason, PhaseOutcome, Point, Run, RunOptions, SimError, Simulator,
-    Snapshot, TrajectoryPoint,
+    Snapshot, TableEdge, TrajectoryPoint,
 };
-use crate::problem::{Direction, Integrator, Phase};
+use crate::problem::{Direction, InitialVelocity, Integrator, Phase};
 use crate::state::Var;
 
 /// Safety net against runaway phases.
@@ -73,9 +73,11 @@ impl Simulator {
         if let EvKind::Throttle(k) = ev.kind {
             return p.ctx.throttle_switch[k];
         }
-        match ev.var {
-            Var::Time | Var::TimeSincePhase => p.t - ev.target,
-            v => p.ctx.value(v, &self.env) - ev.target,
+        match (ev.var, ev.kind) {
+            // A table axis's breakpoints are in the axis's own variable.
+            (v, EvKind::Segment(_)) => p.ctx.value(v, &self.env) - ev.target,
+            (Var::Time | Var::TimeSincePhase, _) => p.t - ev.target,
+            (v, _) => p.ctx.value(v, &self.env) - ev.target,
         }
     }
 
@@ -189,6 +191,8 @@ struct PhaseRunner<'s, 'r> {
     switched_at_start: Vec<usize>,
     split: Option<Split>,
     prev: AxisHistory,
+    /// What a user should know about how the phase was flown.
+    warnings: Vec<String>,
 }
 
 impl<'s, 'r> PhaseRunner<'s, 'r> {
@@ -222,6 +226,19 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             run.evaluations += 1;
         }
         cur.integ = cur.ctx.integrands(&ph);
+        let mut warnings = Vec::new();
+        let moving = !matches!(sim.problem.launch.velocity, InitialVelocity::AtRest);
+        if pi == 0
+            && moving
+            && cur.ctx.airspeed > 1.0
+            && cur.ctx.alpha.abs() > std::f64::consts::FRAC_PI_2
+        {
+            warnings.push(format!(
+                "phase '{}' starts at an angle of attack of {:.1}°: the vehicle flies backwards through the air (an aircraft's airspeed is launch.speed_relative_mps; speed_inertial_mps is inertial)",
+                phase.name,
+                cur.ctx.alpha.to_degrees()
+            ));
+        }
         sim.check(&phase.name, &cur)?;
         if opts.record {
             run.trajectory.push(TrajectoryPoint {
@@ -256,16 +273,23 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             switched_at_start: Vec::with_capacity(axes),
             split: None,
             prev: AxisHistory::new(axes),
+            warnings,
         })
     }
 
     /// An end condition already exactly met (or a time already passed)
     /// ends the phase at once.
-    fn met_at_start(&self) -> Option<usize> {
-        self.phase.ends.iter().enumerate().find_map(|(i, e)| {
+    fn met_at_start(&mut self) -> Option<usize> {
+        let j = self.phase.ends.iter().enumerate().find_map(|(i, e)| {
             let g = self.sim.g(&self.evs[i], &self.cur);
             (g == 0.0 || (e.var == Var::Time && g > 0.0)).then_some(i)
-        })
+        })?;
+        self.warnings.push(format!(
+            "phase '{}' ended as it began: its end condition {} was already met",
+            self.phase.name,
+            self.end_condition(j)
+        ));
+        Some(j)
     }
 
     /// The reason for ending by the phase's end condition `j`.
@@ -277,16 +301,45 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
         }
     }
 
-    fn finish(self, reason: EndReason, p: Point) -> (PhaseOutcome, Point) {
+    fn finish(mut self, reason: EndReason, p: Point) -> (PhaseOutcome, Point) {
         let end = Snapshot {
             values: p.ctx.snapshot(&self.sim.env),
         };
+        // The last step counts for the table edges too.
+        if p.t > self.cur.t || self.steps == 0 {
+            self.prev.remember(self.sim, &self.ph, &p);
+        }
+        let setup = &self.sim.setups[self.pi];
+        let table_edges = self
+            .prev
+            .edges
+            .iter()
+            .zip(self.ph.axes)
+            .zip(&setup.axis_tables)
+            .filter(|((e, _), _)| e.0 > 0.0 || e.1 > 0.0)
+            .map(
+                |(((below, above, duration_s, first_time_s), axis), table)| TableEdge {
+                    table: table.clone(),
+                    axis: axis.var,
+                    range: (
+                        axis.breakpoints[0],
+                        axis.breakpoints[axis.breakpoints.len() - 1],
+                    ),
+                    below: *below,
+                    above: *above,
+                    duration_s: *duration_s,
+                    first_time_s: *first_time_s,
+                },
+            )
+            .collect();
         (
             PhaseOutcome {
                 name: self.phase.name.clone(),
                 reason,
                 end,
                 steps: self.steps,
+                table_edges,
+                warnings: self.warnings,
             },
             p,
         )

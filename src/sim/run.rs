@@ -173,6 +173,58 @@ pub struct PhaseOutcome {
     pub end: Snapshot,
     /// Integration steps taken.
     pub steps: usize,
+    /// The table lookups that left their tables' range in the phase.
+    pub table_edges: Vec<TableEdge>,
+    /// What a user should know about how the phase was flown.
+    pub warnings: Vec<String>,
+}
+
+/// A table lookup beyond the table's breakpoints during a phase (clamped
+/// or extrapolated, as the table says).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TableEdge {
+    /// Which table (`vehicle 'stage1' aero.cl`, `phase 'boost' throttle`, ...).
+    pub table: String,
+    /// The axis that left.
+    pub axis: Var,
+    /// The axis's range (SI).
+    pub range: (f64, f64),
+    /// The farthest it went below the first breakpoint (SI; 0: never).
+    pub below: f64,
+    /// The farthest it went above the last breakpoint (SI; 0: never).
+    pub above: f64,
+    /// How long it was outside (the steps that ended outside).
+    pub duration_s: f64,
+    /// When it first was.
+    pub first_time_s: f64,
+}
+
+impl std::fmt::Display for TableEdge {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let k = self.axis.display_scale();
+        let unit = match self.axis.unit() {
+            "-" => String::new(),
+            u => format!(" {u}"),
+        };
+        let (lo, hi) = (self.range.0 * k, self.range.1 * k);
+        write!(
+            f,
+            "{}: {} left its breakpoints [{lo}, {hi}]{unit}",
+            self.table,
+            self.axis.key()
+        )?;
+        if self.below > 0.0 {
+            write!(f, ", up to {:.4}{unit} below", self.below * k)?;
+        }
+        if self.above > 0.0 {
+            write!(f, ", up to {:.4}{unit} above", self.above * k)?;
+        }
+        write!(
+            f,
+            ", for {:.3} s from t = {:.3} s",
+            self.duration_s, self.first_time_s
+        )
+    }
 }
 
 /// One recorded trajectory point.
@@ -198,6 +250,20 @@ pub struct Run {
 }
 
 impl Run {
+    /// Every phase's table edges, in flight order.
+    pub fn table_edges(&self) -> impl Iterator<Item = (&str, &TableEdge)> {
+        self.phases
+            .iter()
+            .flat_map(|p| p.table_edges.iter().map(move |e| (p.name.as_str(), e)))
+    }
+
+    /// Every phase's warnings, in flight order.
+    pub fn warnings(&self) -> impl Iterator<Item = &str> {
+        self.phases
+            .iter()
+            .flat_map(|p| p.warnings.iter().map(String::as_str))
+    }
+
     /// The state at the end of the run.
     pub fn final_state(&self) -> Option<&Snapshot> {
         self.phases.last().map(|p| &p.end)

@@ -24,10 +24,13 @@ pub(super) fn watched_axes<'a>(
 }
 
 /// The time and table-axis values of the point before the current one
-/// (time NaN: none yet), for the parabolas through the last three points.
+/// (time NaN: none yet), for the parabolas through the last three points;
+/// and how far and how long each axis has been beyond its table.
 pub(super) struct AxisHistory {
     pub t: f64,
     pub values: Vec<f64>,
+    /// Per axis: (farthest below, farthest above, time outside, first time outside).
+    pub edges: Vec<(f64, f64, f64, f64)>,
 }
 
 impl AxisHistory {
@@ -35,14 +38,39 @@ impl AxisHistory {
         AxisHistory {
             t: f64::NAN,
             values: vec![0.0; axes],
+            edges: vec![(0.0, 0.0, 0.0, f64::NAN); axes],
         }
     }
 
-    /// Stores the time and table-axis values of `p`.
+    /// Stores the time and table-axis values of `p`, a point the flight
+    /// passed through, and counts the step to it for the axes outside
+    /// their tables.
     pub fn remember(&mut self, sim: &Simulator, ph: &PhaseRt, p: &Point) {
+        let step = if self.t.is_finite() {
+            p.t - self.t
+        } else {
+            0.0
+        };
         self.t = p.t;
-        for (v, axis) in self.values.iter_mut().zip(ph.axes.iter()) {
-            *v = p.ctx.value(axis.var, &sim.env);
+        for (k, axis) in ph.axes.iter().enumerate() {
+            let j = ph.axis_primary[k];
+            let v = if j < k {
+                self.values[j]
+            } else {
+                p.ctx.value(axis.var, &sim.env)
+            };
+            self.values[k] = v;
+            let xs = &axis.breakpoints;
+            let (lo, hi) = (xs[0], xs[xs.len() - 1]);
+            if v < lo || v > hi {
+                let e = &mut self.edges[k];
+                e.0 = e.0.max(lo - v);
+                e.1 = e.1.max(v - hi);
+                e.2 += step;
+                if e.3.is_nan() {
+                    e.3 = p.t;
+                }
+            }
         }
     }
 }
@@ -92,9 +120,12 @@ impl Simulator {
                     p.ctx.atm.pressure_pa,
                     p.ctx.mass_kg,
                 ) > 0.0;
+            // Where the first evaluation throttled for q (see
+            // `Ctx::throttle_with_q_limit`).
             ph.limiting[DYNAMIC_PRESSURE_LIMIT] = ph.burning
                 && ph.max_dynamic_pressure_pa.is_finite()
-                && p.ctx.q_pa > ph.max_dynamic_pressure_pa;
+                && p.ctx.q_pa > ph.max_dynamic_pressure_pa
+                && p.ctx.throttle < eta_c;
         }
         ph.frozen = true;
     }

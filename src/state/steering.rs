@@ -117,6 +117,14 @@ pub enum SteeringMode {
 }
 
 impl SteeringMode {
+    /// The file keys of the three angles, in law order.
+    pub fn angle_names(self) -> [&'static str; 3] {
+        match self {
+            SteeringMode::Euler => ["roll", "yaw", "pitch"],
+            SteeringMode::Aerodynamic => ["alpha", "sideslip", "bank"],
+        }
+    }
+
     /// The catalogue variables of the three angles, in law order.
     pub fn angle_vars(self) -> [Var; 3] {
         match self {
