@@ -48,7 +48,9 @@ fn out_of_range_values_name_their_key() {
 fn unknown_keys_and_vehicles_are_rejected() {
     let e = error_of(|t| t.replacen("isp_vac_s = 439.0", "isp_vac = 439.0", 1));
     assert!(
-        e.starts_with("shuttle.toml:30:1: unknown field `isp_vac`"),
+        e.starts_with(
+            "shuttle.toml:30:1: vehicle[0].engine[0].isp_vac: unknown key (did you mean 'isp_vac_s'?); this table takes thrust_vac_n, isp_vac_s,"
+        ),
         "{e}"
     );
     let e = error_of(|t| t.replacen("vehicle = \"second_stage\"", "vehicle = \"second_stag\"", 1));

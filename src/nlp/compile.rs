@@ -9,7 +9,9 @@ use super::paths::Slot;
 use super::spec::{ConstraintFile, Extreme, ObjectiveFile, OptimizeFile, Sense, VariableFile};
 use crate::optim::{ConInfo, ConKind, ObjInfo, Settings, VarInfo};
 use crate::problem::InputError;
-use crate::problem::error::{KeyPath, Locator, unknown_state_variable};
+use crate::problem::error::{
+    KeyPath, Locator, deserialize_at, did_you_mean, unknown_state_variable,
+};
 use crate::problem::file::ProblemFile;
 use crate::state::Var;
 
@@ -28,10 +30,7 @@ impl SimNlp {
                 message: "no [optimize] section: add variables and an objective or constraints to solve this problem".into(),
             });
         };
-        let opt: OptimizeFile = value
-            .clone()
-            .try_into()
-            .map_err(|e: toml::de::Error| loc.invalid(&root(), e.message()))?;
+        let opt: OptimizeFile = deserialize_at(&loc, &root(), value.clone())?;
         let settings = settings(&loc, &opt)?;
         if opt.variables.is_empty() {
             return Err(loc.invalid(&root(), "needs at least one [[optimize.variable]]"));
@@ -172,6 +171,21 @@ fn variable(
         linked.push((slot, factors[j]));
     }
     let initial = linked[0].0.get(file).unwrap_or(0.0) / factors[0];
+    // The file's own values must be the ones the variable gives, or its
+    // first evaluation would fly a different problem than `simulate`.
+    for (j, (slot, f)) in linked.iter().enumerate().skip(1) {
+        let given = slot.get(file).unwrap_or(0.0);
+        let implied = f * initial;
+        if (given - implied).abs() > 1e-12 * given.abs().max(implied.abs()) {
+            return Err(loc.invalid(
+                &p.key("paths").index(j),
+                format!(
+                    "'{}' is {given} in the file, but linked it is {f} × {initial} = {implied} (from '{}'): make the file agree",
+                    paths[j], paths[0]
+                ),
+            ));
+        }
+    }
     let name = paths
         .iter()
         .zip(&factors)
@@ -230,15 +244,35 @@ fn state_variable(loc: &Locator, key: &str, p: KeyPath) -> Result<Var, InputErro
 }
 
 /// A phase name (or `flight`, where a path constraint may say so) at `p`.
+/// Checks that `ph`, if given, names a phase (or, for `over`, the whole
+/// `"flight"`), suggesting the nearest name otherwise.
 fn known_phase(
     loc: &Locator,
     file: &ProblemFile,
     ph: &Option<String>,
     p: &KeyPath,
+    flight: bool,
 ) -> Result<(), InputError> {
     match ph {
-        Some(ph) if file.phase_index(ph).is_none() && ph != "flight" => {
-            Err(loc.invalid(p, format!("no phase is named '{ph}'")))
+        Some(ph) if file.phase_index(ph).is_none() && !(flight && ph == "flight") => {
+            let names: Vec<String> = (0..file.phases.len()).map(|i| file.phase_name(i)).collect();
+            let mut candidates: Vec<&str> = names.iter().map(String::as_str).collect();
+            if flight {
+                candidates.push("flight");
+            }
+            let hint = match did_you_mean(ph, candidates.iter().copied()) {
+                h if !h.is_empty() => h,
+                _ => format!(
+                    " (the phases are {}{})",
+                    names
+                        .iter()
+                        .map(|n| format!("'{n}'"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    if flight { "; or \"flight\"" } else { "" }
+                ),
+            };
+            Err(loc.invalid(p, format!("no phase is named '{ph}'{hint}")))
         }
         _ => Ok(()),
     }
@@ -251,8 +285,8 @@ fn objective(
     p: &KeyPath,
 ) -> Result<(Output, ObjInfo), InputError> {
     let var = state_variable(loc, &o.variable, p.key("variable"))?;
-    known_phase(loc, file, &o.phase, &p.key("phase"))?;
-    known_phase(loc, file, &o.over, &p.key("over"))?;
+    known_phase(loc, file, &o.phase, &p.key("phase"), false)?;
+    known_phase(loc, file, &o.over, &p.key("over"), true)?;
     let (at, name) = match (&o.phase, &o.over, o.extreme) {
         (Some(_), Some(_), _) => {
             return Err(loc.invalid(
@@ -304,8 +338,8 @@ fn constraint(
     p: &KeyPath,
 ) -> Result<Vec<(Output, ConForm, ConInfo)>, InputError> {
     let var = state_variable(loc, &c.variable, p.key("variable"))?;
-    known_phase(loc, file, &c.phase, &p.key("phase"))?;
-    known_phase(loc, file, &c.over, &p.key("over"))?;
+    known_phase(loc, file, &c.phase, &p.key("phase"), false)?;
+    known_phase(loc, file, &c.over, &p.key("over"), true)?;
     if c.phase.is_some() && c.over.is_some() {
         return Err(loc.invalid(
             &p.key("over"),

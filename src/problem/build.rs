@@ -2,7 +2,9 @@
 //! in, phases inheriting from their predecessors, names resolved, units
 //! converted to SI and radians, and every error located in the file.
 
-use super::error::{InputError, KeyPath, Location, Locator, did_you_mean, unknown_state_variable};
+use super::error::{
+    InputError, KeyPath, Location, Locator, deserialize_at, did_you_mean, unknown_state_variable,
+};
 use super::file::*;
 use super::{
     Direction, EndCondition, InitialVelocity, Integrator, Jettison, Launch, Phase, Problem,
@@ -24,7 +26,7 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-10;
 
 /// Parses and builds a TOML problem. Returns the file struct too (the optimizer edits it).
 pub fn parse_toml(name: &str, text: &str) -> Result<(Problem, ProblemFile), InputError> {
-    let file: ProblemFile = toml::from_str(text).map_err(|e| InputError::Syntax {
+    let de = toml::Deserializer::parse(text).map_err(|e| InputError::Syntax {
         path: name.to_string(),
         at: e
             .span()
@@ -32,6 +34,7 @@ pub fn parse_toml(name: &str, text: &str) -> Result<(Problem, ProblemFile), Inpu
             .unwrap_or_default(),
         message: e.message().trim().to_string(),
     })?;
+    let file: ProblemFile = deserialize_at(&Locator { name, text }, &root(), de)?;
     let problem = Builder { name, text }.build(&file)?;
     Ok((problem, file))
 }

@@ -221,6 +221,90 @@ pub fn did_you_mean<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str
         .unwrap_or_default()
 }
 
+/// Deserializes a `T` from `de` (the value at `base` of the text `loc`
+/// holds), an error naming the key where the schema was not met, with the
+/// keys that table takes (and the nearest) for an unknown one.
+pub fn deserialize_at<'de, T, D>(loc: &Locator, base: &KeyPath, de: D) -> Result<T, InputError>
+where
+    T: serde::Deserialize<'de>,
+    D: serde::Deserializer<'de, Error = toml::de::Error>,
+{
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let mut path = base.clone();
+        for seg in e.path() {
+            match seg {
+                serde_path_to_error::Segment::Seq { index } => path = path.index(*index),
+                serde_path_to_error::Segment::Map { key } => path = path.key(key),
+                serde_path_to_error::Segment::Enum { variant } => path = path.key(variant),
+                serde_path_to_error::Segment::Unknown => {}
+            }
+        }
+        let inner = e.into_inner();
+        let raw = inner.message().trim();
+        let message = match unknown_field(raw) {
+            Some((field, expected)) => {
+                let hint = did_you_mean(field, expected.iter().copied());
+                if path.0.last() != Some(&Seg::Key(field.to_string())) {
+                    path = path.key(field);
+                }
+                match expected.is_empty() {
+                    true => format!("unknown key{hint}; this table takes no keys"),
+                    false => format!(
+                        "unknown key{hint}; this table takes {}",
+                        expected.join(", ")
+                    ),
+                }
+            }
+            None => plain_types(raw),
+        };
+        let at = match inner.span() {
+            Some(span) if !loc.text.is_empty() => Location::of_offset(loc.text, span.start),
+            _ if !loc.text.is_empty() => locate_toml(loc.text, &path),
+            _ => Location::default(),
+        };
+        if path.0.is_empty() {
+            InputError::Syntax {
+                path: loc.name.to_string(),
+                at,
+                message,
+            }
+        } else {
+            InputError::Invalid {
+                path: loc.name.to_string(),
+                at,
+                key: path.to_string(),
+                message,
+            }
+        }
+    })
+}
+
+/// The field and the expected fields of serde's "unknown field `x`,
+/// expected one of `a`, `b`" (or "expected `a`", "there are no fields").
+fn unknown_field(message: &str) -> Option<(&str, Vec<&str>)> {
+    let rest = message.strip_prefix("unknown field `")?;
+    let (field, rest) = rest.split_once('`')?;
+    let expected = rest
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .filter(|k| !k.is_empty())
+        .collect();
+    Some((field, expected))
+}
+
+/// serde's type names in words a problem file's author uses.
+fn plain_types(message: &str) -> String {
+    message
+        .replace("expected f64", "expected a number")
+        .replace("expected usize", "expected a whole number at least 0")
+        .replace("expected i64", "expected a whole number")
+        .replace("expected u64", "expected a whole number at least 0")
+        .replace("a sequence", "an array")
+        .replace("invalid type: map", "invalid type: a table")
+        .replace("invalid type: sequence", "invalid type: an array")
+}
+
 /// The message for a key that names no catalogue variable.
 pub fn unknown_state_variable(key: &str) -> String {
     let hint = did_you_mean(key, crate::state::Var::ALL.iter().map(|v| v.key()));
@@ -243,6 +327,40 @@ mod tests {
             }
         );
         assert_eq!(p.to_string(), "phase[1].step_s");
+    }
+
+    #[test]
+    fn schema_errors_name_the_key_and_the_keys_a_table_takes() {
+        #[derive(Debug, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        #[allow(dead_code)]
+        struct Inner {
+            azimuth_deg: f64,
+            step_s: Option<f64>,
+        }
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct Outer {
+            phase: Vec<Inner>,
+        }
+        let parse = |text: &str| {
+            let loc = Locator {
+                name: "f.toml",
+                text,
+            };
+            let de = toml::Deserializer::parse(text).unwrap();
+            deserialize_at::<Outer, _>(&loc, &KeyPath::default(), de)
+                .unwrap_err()
+                .to_string()
+        };
+        assert_eq!(
+            parse("[[phase]]\nazimuth_deg = 1.0\n[[phase]]\nazimuth = 90.0\n"),
+            "f.toml:4:1: phase[1].azimuth: unknown key (did you mean 'azimuth_deg'?); this table takes azimuth_deg, step_s"
+        );
+        assert_eq!(
+            parse("[[phase]]\nazimuth_deg = 1.0\nstep_s = \"two\"\n"),
+            "f.toml:3:10: phase[0].step_s: invalid type: string \"two\", expected a number"
+        );
     }
 
     #[test]

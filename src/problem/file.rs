@@ -173,8 +173,11 @@ pub struct LaunchFile {
     pub speed_inertial_mps: Option<f64>,
     /// Initial planet-relative speed (an aircraft's airspeed without wind).
     pub speed_relative_mps: Option<f64>,
-    /// Initial flight-path angle above the local horizontal (inertial or
-    /// planet-relative, as the speed given).
+    /// Initial flight-path angle above the site's geodetic horizon (inertial
+    /// or planet-relative, as the speed given). The catalogue's
+    /// `flight_path_angle_*_deg` use the geocentric horizon: on an oblate
+    /// planet they read it smaller by (geodetic − geocentric latitude) ×
+    /// cos(heading), 0.16° flying north from 28.5°; the same on a sphere.
     pub flight_path_angle_deg: Option<f64>,
     /// Initial heading from north, as the speed given (default: the azimuth).
     pub heading_deg: Option<f64>,

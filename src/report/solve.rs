@@ -37,10 +37,17 @@ pub fn result_table(r: &SolveRecord) -> String {
         "iterations: {}, simulations: {}\n\n",
         r.iterations, r.simulations
     );
-    s += &format!("{:<48} {:>16} {:>16}\n", "variable", "initial", "final");
+    // Names get at least 48 columns, and as many as the longest needs.
+    let w = r
+        .variables
+        .iter()
+        .map(|v| v.name.chars().count())
+        .chain(r.constraints.iter().map(|c| c.name.chars().count()))
+        .fold(48, usize::max);
+    s += &format!("{:<w$} {:>16} {:>16}\n", "variable", "initial", "final");
     for v in &r.variables {
         s += &format!(
-            "{:<48} {:>16} {:>16}\n",
+            "{:<w$} {:>16} {:>16}\n",
             v.name,
             table_number(v.initial),
             table_number(v.final_value)
@@ -48,12 +55,12 @@ pub fn result_table(r: &SolveRecord) -> String {
     }
     if !r.constraints.is_empty() {
         s += &format!(
-            "\n{:<48} {:>16} {:>16} {:>10}\n",
+            "\n{:<w$} {:>16} {:>16} {:>10}\n",
             "constraint", "target", "value", "tolerance"
         );
         for c in &r.constraints {
             s += &format!(
-                "{:<48} {:>16} {:>16} {:>10}\n",
+                "{:<w$} {:>16} {:>16} {:>10}\n",
                 c.name,
                 table_number(c.target),
                 table_number(c.value),

@@ -159,6 +159,11 @@ impl Simulator {
                         };
                         angle_axes[k] = axes.len();
                         axes.push(axis.clone());
+                        axis_tables.push(format!(
+                            "phase '{}' steering.{}",
+                            ph.name,
+                            ph.steering.mode.angle_names()[k]
+                        ));
                         Some(Table {
                             axes: vec![axis],
                             data: t.angles_deg.clone(),
