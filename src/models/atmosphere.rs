@@ -142,25 +142,39 @@ impl Us1962 {
     /// altitude H, d ln ρ/dH = −(g0/(R T) + dT/dH / T) and dH/dz = (r0/(r0 + z))²;
     /// above 90 km, d ln ρ/dz = −(g(z)/(R T) + dT/dz / T).
     pub fn density_gradient(&self, z_m: f64) -> f64 {
+        let layer = crate::models::aero::segment(&self.gradient_breakpoints(), z_m);
+        self.density_gradient_in(z_m, layer)
+    }
+
+    /// The geometric altitudes of the layer bases above the first, where
+    /// the lapse rate (and so dρ/dz) jumps.
+    pub fn gradient_breakpoints(&self) -> Vec<f64> {
+        let z_of = |h: f64| self.r0_m * h / (self.r0_m - h);
+        let mut z: Vec<f64> = self.lower[1..]
+            .iter()
+            .map(|l| z_of(l.base_m))
+            .filter(|z| *z < UPPER[0].0)
+            .collect();
+        z.extend(self.upper.iter().map(|l| l.base_m));
+        z
+    }
+
+    /// [`Us1962::density_gradient`] with the lapse rate of layer `layer`
+    /// (the segment of [`Us1962::gradient_breakpoints`]) at any altitude:
+    /// held across a layer base within an integration step, it has no jump.
+    pub fn density_gradient_in(&self, z_m: f64, layer: usize) -> f64 {
         let s = self.at(z_m);
         let g_ratio = (self.r0_m / (self.r0_m + z_m)).powi(2);
         let t = s.temperature_k;
-        let dlnrho_dz = if z_m < UPPER[0].0 {
-            let h = self.geopotential_m(z_m);
-            if h >= self.junction_h_m {
-                // Held at the junction's state (the lower layers end there).
-                0.0
-            } else {
-                let i = self.lower.iter().rposition(|l| h >= l.base_m).unwrap_or(0);
-                -(G0_MPS2 / (R_AIR * t) + self.lower[i].lapse_kpm / t) * g_ratio
-            }
+        let n_lower = 1 + self.lower[1..]
+            .iter()
+            .filter(|l| self.r0_m * l.base_m / (self.r0_m - l.base_m) < UPPER[0].0)
+            .count();
+        let dlnrho_dz = if layer < n_lower {
+            -(G0_MPS2 / (R_AIR * t) + self.lower[layer].lapse_kpm / t) * g_ratio
         } else {
-            let i = self
-                .upper
-                .iter()
-                .rposition(|l| z_m >= l.base_m)
-                .unwrap_or(0);
-            -(G0_MPS2 * g_ratio / (R_AIR * t) + self.upper[i].lapse_kpm / t)
+            let j = (layer - n_lower).min(self.upper.len() - 1);
+            -(G0_MPS2 * g_ratio / (R_AIR * t) + self.upper[j].lapse_kpm / t)
         };
         s.density_kgpm3 * dlnrho_dz
     }
@@ -247,12 +261,18 @@ impl AtmTable {
     /// dρ/dz at geometric altitude `z_m` (log-linear between rows, zero
     /// beyond the ends, where the table is held).
     pub fn density_gradient(&self, z_m: f64) -> f64 {
+        let row = crate::models::aero::segment(&self.altitude_m, z_m);
+        self.density_gradient_in(z_m, row)
+    }
+
+    /// [`AtmTable::density_gradient`] with the slope of interval `k` (the
+    /// segment of the rows: 0 and the last beyond the ends) at any altitude.
+    pub fn density_gradient_in(&self, z_m: f64, k: usize) -> f64 {
         let xs = &self.altitude_m;
-        if xs.len() < 2 || z_m <= xs[0] || z_m >= xs[xs.len() - 1] {
+        if k == 0 || k >= xs.len() {
             return 0.0;
         }
-        let (i, _) = crate::models::aero::bracket(xs, z_m);
-        let slope = (self.ln_density[i + 1] - self.ln_density[i]) / (xs[i + 1] - xs[i]);
+        let slope = (self.ln_density[k] - self.ln_density[k - 1]) / (xs[k] - xs[k - 1]);
         self.at(z_m).density_kgpm3 * slope
     }
 
@@ -298,6 +318,26 @@ impl Atmosphere {
         }
     }
 
+    /// The geometric altitudes where dρ/dz jumps (layer bases, table rows),
+    /// increasing.
+    pub fn gradient_breakpoints(&self) -> Vec<f64> {
+        match self {
+            Atmosphere::None => Vec::new(),
+            Atmosphere::Us1962(a) => a.gradient_breakpoints(),
+            Atmosphere::Table(t) => t.altitude_m.clone(),
+        }
+    }
+
+    /// dρ/dz in segment `k` of [`Atmosphere::gradient_breakpoints`], at any
+    /// altitude (the segment's formula continued past its ends).
+    pub fn density_gradient_in(&self, z_m: f64, k: usize) -> f64 {
+        match self {
+            Atmosphere::None => 0.0,
+            Atmosphere::Us1962(a) => a.density_gradient_in(z_m, k),
+            Atmosphere::Table(t) => t.density_gradient_in(z_m, k),
+        }
+    }
+
     /// State at geometric altitude `z_m`.
     #[inline]
     pub fn at(&self, z_m: f64) -> AtmState {
@@ -312,6 +352,21 @@ impl Atmosphere {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_held_layer_continues_its_gradient_without_a_jump() {
+        let a = Us1962::new(Us1962::STANDARD_R0_M);
+        let bps = a.gradient_breakpoints();
+        assert_eq!(bps.len(), 7 + 14);
+        // 11 km geopotential: the tropopause, where the lapse rate goes to 0.
+        let z = bps[0];
+        assert!((z - 11_019.1).abs() < 0.1, "{z}");
+        let below = a.density_gradient(z - 1e-6);
+        let above = a.density_gradient(z + 1e-6);
+        assert!((below / above - 1.0).abs() > 0.1, "{below} vs {above}");
+        let held = a.density_gradient_in(z + 1e-6, 0);
+        assert!((held / below - 1.0).abs() < 1e-6, "{held} vs {below}");
+    }
 
     #[test]
     fn the_density_gradient_is_the_slope_of_the_density() {

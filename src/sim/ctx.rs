@@ -76,14 +76,35 @@ pub struct PhaseRt<'a> {
     /// Per axis: the first axis with the same variable and breakpoints (the
     /// axis itself unless it duplicates an earlier one).
     pub axis_primary: &'a [usize],
-    /// Which autothrottle holds its limit: [sensed acceleration, dynamic pressure].
-    pub limiting: [bool; 2],
+    /// Which throttle mode holds: [the sensed-acceleration limit, the
+    /// dynamic-pressure limit, the throttle clamped to a bound].
+    pub limiting: [bool; 3],
+    /// The axis of the atmosphere's layers (see `PhaseSetup::density_axis`).
+    pub density_axis: Option<usize>,
+    /// Whether the throttle is clamped (held with `limiting[THROTTLE_CLAMP]`):
+    /// a throttle program or `min_throttle` can leave [min_throttle, 1].
+    pub clamps: bool,
+    /// With the clamp held: at 1 (true) or at `min_throttle`.
+    pub clamp_high: bool,
 }
 
-/// The autothrottle limits, in the order of `PhaseRt::limiting`.
+impl PhaseRt<'_> {
+    /// Changes throttle mode `k` at a point whose throttle before the
+    /// clamp is `raw` (a clamp switched on takes the nearer bound).
+    pub fn toggle(&mut self, k: usize, raw: f64) {
+        self.limiting[k] = !self.limiting[k];
+        if k == THROTTLE_CLAMP && self.limiting[k] {
+            self.clamp_high = raw - 1.0 > self.min_throttle - raw;
+        }
+    }
+}
+
+/// The throttle modes, in the order of `PhaseRt::limiting`.
 pub const ACCELERATION_LIMIT: usize = 0;
 /// See [`ACCELERATION_LIMIT`].
 pub const DYNAMIC_PRESSURE_LIMIT: usize = 1;
+/// See [`ACCELERATION_LIMIT`].
+pub const THROTTLE_CLAMP: usize = 2;
 
 /// The dynamic-pressure autothrottle steers q toward its limit with this
 /// time constant (besides holding dq/dt at zero), so that what the
@@ -183,9 +204,12 @@ pub struct Ctx {
     pub sensed_body: Vector3<f64>,
     /// Total inertial acceleration.
     pub accel: Vector3<f64>,
-    /// Autothrottle switching functions ([`ACCELERATION_LIMIT`],
-    /// [`DYNAMIC_PRESSURE_LIMIT`]): positive when the mode should change.
-    pub throttle_switch: [f64; 2],
+    /// Throttle-mode switching functions ([`ACCELERATION_LIMIT`],
+    /// [`DYNAMIC_PRESSURE_LIMIT`], [`THROTTLE_CLAMP`]): positive when the
+    /// mode should change.
+    pub throttle_switch: [f64; 3],
+    /// The throttle before the clamp to [min_throttle, 1].
+    pub throttle_raw: f64,
     /// The stagnation-point heat flux (NaN: no nose radius).
     pub stagnation_heat_flux: f64,
     /// The quadratures since launch, as of the point this context ended a
@@ -452,7 +476,7 @@ impl Ctx {
         self.coeffs = coeffs;
         let qs = self.q_pa * veh.reference_area_m2;
         self.aero_body_n = Vector3::new(-coeffs[0] * qs, coeffs[2] * qs, -coeffs[1] * qs);
-        self.throttle_switch = [0.0; 2];
+        self.throttle_switch = [0.0; 3];
         if ph.burning {
             let eta_c = self.commanded_throttle(env, ph);
             let eta = if ph.max_dynamic_pressure_pa.is_finite() {
@@ -460,8 +484,8 @@ impl Ctx {
             } else {
                 self.throttle_with_acceleration_limit(ph, eta_c)
             };
-            let eta = if ph.min_throttle > 0.0 {
-                eta.max(ph.min_throttle)
+            let eta = if ph.clamps {
+                self.clamped(ph, eta)
             } else {
                 eta
             };
@@ -485,8 +509,30 @@ impl Ctx {
         self.level = Some(Level::Force);
     }
 
+    /// The throttle `eta` of the law and the autothrottles within
+    /// [min_throttle, 1]: held at a bound, or free, within a step, the
+    /// switch located where `eta` crosses the bound (a kink left inside a
+    /// step would make the results jump as it moves across a grid node).
+    fn clamped(&mut self, ph: &PhaseRt, eta: f64) -> f64 {
+        let (lo, hi) = (ph.min_throttle, 1.0);
+        self.throttle_raw = eta;
+        if !ph.frozen {
+            return eta.clamp(lo, hi);
+        }
+        if !ph.limiting[THROTTLE_CLAMP] {
+            self.throttle_switch[THROTTLE_CLAMP] = (eta - hi).max(lo - eta);
+            eta
+        } else if ph.clamp_high {
+            self.throttle_switch[THROTTLE_CLAMP] = hi - eta;
+            hi
+        } else {
+            self.throttle_switch[THROTTLE_CLAMP] = eta - lo;
+            lo
+        }
+    }
+
     /// The phase's throttle law at this instant (the table in its held
-    /// segment within a step), clamped to [min_throttle, 1].
+    /// segment within a step), before the clamp to [min_throttle, 1].
     #[inline]
     pub fn commanded_throttle(&self, env: &Env, ph: &PhaseRt) -> f64 {
         if let ThrottleLaw::Constant(x) = ph.throttle {
@@ -498,8 +544,8 @@ impl Ctx {
     /// [`Ctx::commanded_throttle`] of a polynomial or a table.
     #[inline(never)]
     fn throttle_program(&self, env: &Env, ph: &PhaseRt) -> f64 {
-        let eta = match ph.throttle {
-            ThrottleLaw::Constant(x) => return *x,
+        match ph.throttle {
+            ThrottleLaw::Constant(x) => *x,
             ThrottleLaw::Poly { var, scale, c } => {
                 let y = self.value(*var, env) * scale;
                 c[0] + y * (c[1] + y * (c[2] + y * c[3]))
@@ -508,8 +554,7 @@ impl Ctx {
                 let segments = ph.frozen.then(|| &ph.segments[ph.n_aero_axes..]);
                 t.eval_in(|v| self.value(v, env), segments)
             }
-        };
-        eta.clamp(ph.min_throttle, 1.0)
+        }
     }
 
     /// The throttle under the sensed-acceleration limit alone (the
@@ -564,7 +609,7 @@ impl Ctx {
                 a
             };
         }
-        let [lim_a, lim_q] = ph.limiting;
+        let [lim_a, lim_q, _] = ph.limiting;
         let eta_a = if accel_on && lim_a {
             prop.throttle_at_limit(a_max, &self.aero_body_n, p, m)
         } else {
@@ -616,7 +661,12 @@ impl Ctx {
             + bt * ((self.aero_body_n - prop.exit_body_m2() * self.atm.pressure_pa) / m);
         let a1 = bt * (prop.vac_body_n() / m);
         let h_dot = self.v_rel.dot(&self.up());
-        let drho = env.atmosphere.density_gradient(self.altitude_m);
+        let drho = match ph.density_axis {
+            Some(k) if ph.frozen => env
+                .atmosphere
+                .density_gradient_in(self.altitude_m, ph.segments[k]),
+            _ => env.atmosphere.density_gradient(self.altitude_m),
+        };
         let turn = omega.cross(&(self.v + wind));
         let c0 =
             0.5 * drho * h_dot * self.airspeed * self.airspeed + rho * self.v_air.dot(&(a0 - turn));

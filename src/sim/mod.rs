@@ -73,8 +73,12 @@ struct PhaseSetup {
     /// Per axis: the first axis with the same variable and breakpoints (its
     /// segment always equals that one's, so only the first is watched).
     axis_primary: Vec<usize>,
-    /// Per axis: the table it belongs to, for reports.
+    /// Per axis: the table it belongs to, for reports (empty: not a table).
     axis_tables: Vec<String>,
+    /// With the dynamic-pressure autothrottle: the axis of the atmosphere's
+    /// layers in altitude, whose density gradient the throttle holding q
+    /// uses (held, so that it has no jump inside a step).
+    density_axis: Option<usize>,
     /// The vehicle's structure after the masses dropped so far.
     structure_mass_kg: f64,
 }
@@ -176,6 +180,16 @@ impl Simulator {
                     }
                     _ => None,
                 });
+            let layers = env.atmosphere.gradient_breakpoints();
+            let density_axis =
+                (ph.max_dynamic_pressure_pa.is_finite() && !layers.is_empty()).then(|| {
+                    axes.push(Axis {
+                        var: crate::state::Var::Altitude,
+                        breakpoints: layers,
+                    });
+                    axis_tables.push(String::new());
+                    axes.len() - 1
+                });
             let axis_primary = (0..axes.len())
                 .map(|k| axes.iter().position(|a| *a == axes[k]).unwrap_or(k))
                 .collect();
@@ -195,6 +209,7 @@ impl Simulator {
                 angle_axes,
                 axis_primary,
                 axis_tables,
+                density_axis,
                 structure_mass_kg: v.structure_mass_kg - dropped,
             });
         }
@@ -308,6 +323,8 @@ impl Simulator {
                 AngleLaw::Tangent(t) => ResolvedLaw::Tangent(*t),
             });
             let propulsion = &setup.propulsion;
+            let clamps = !matches!(phase.throttle, crate::problem::ThrottleLaw::Constant(_))
+                || phase.min_throttle > 0.0;
             let ph = PhaseRt {
                 vehicle,
                 structure_mass_kg: setup.structure_mass_kg,
@@ -334,7 +351,10 @@ impl Simulator {
                 n_aero_axes: setup.n_aero_axes,
                 segments: vec![0; setup.axes.len()],
                 axis_primary: &setup.axis_primary,
-                limiting: [false; 2],
+                limiting: [false; 3],
+                density_axis: setup.density_axis,
+                clamps,
+                clamp_high: false,
             };
             let quad0 = prev.as_ref().map_or([0.0; Quad::N], |c| c.quad);
             let (outcome, end) = self.fly_phase(pi, ph, (t, y, quad0), &mut run, opts)?;

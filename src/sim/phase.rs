@@ -316,7 +316,7 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             .iter()
             .zip(self.ph.axes)
             .zip(&setup.axis_tables)
-            .filter(|((e, _), _)| e.0 > 0.0 || e.1 > 0.0)
+            .filter(|((e, _), table)| (e.0 > 0.0 || e.1 > 0.0) && !table.is_empty())
             .map(
                 |(((below, above, duration_s, first_time_s), axis), table)| TableEdge {
                     table: table.clone(),
@@ -639,6 +639,7 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
                     let ph_l = &mut self.ph_l;
                     ph_l.segments.copy_from_slice(&self.ph.segments);
                     ph_l.limiting = self.ph.limiting;
+                    ph_l.clamp_high = self.ph.clamp_high;
                     ph_l.burning = self.ph.burning;
                     ph_l.frozen = true;
                     // `p` is the located step from `cur` in these modes.
@@ -675,7 +676,7 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             if let EvKind::Throttle(k) = hit.kind
                 && p.ctx.throttle_switch[k] <= 0.0
             {
-                self.ph.limiting[k] = !self.ph.limiting[k];
+                self.ph.toggle(k, p.ctx.throttle_raw);
             }
             sim.set_modes(&mut self.ph, &p);
             p.f = p.ctx.eval(&sim.env, &self.ph, p.t, p.tp, &p.y);
@@ -727,7 +728,7 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             sim.set_modes(&mut self.ph, &p);
         }
         self.ph.burning = false;
-        self.ph.limiting = [false; 2];
+        self.ph.limiting = [false; 3];
         p.y[6] = 0.0;
         p.f = p.ctx.eval(&sim.env, &self.ph, p.t, p.tp, &p.y);
         p.integ = p.ctx.integrands(&self.ph);

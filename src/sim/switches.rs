@@ -7,7 +7,7 @@
 //! parabola through its recent values says it may. An RK4 grid step split
 //! at switches is given the truncation error of the unsplit one.
 
-use super::ctx::{ACCELERATION_LIMIT, DYNAMIC_PRESSURE_LIMIT, PhaseRt, Y};
+use super::ctx::{ACCELERATION_LIMIT, DYNAMIC_PRESSURE_LIMIT, PhaseRt, THROTTLE_CLAMP, Y};
 use super::events::{Ev, EvKind, Parabola, peak_search};
 use super::{Point, Run, Simulator};
 use crate::models::aero::{Axis, segment};
@@ -103,9 +103,9 @@ impl Simulator {
             };
         }
         if ph.frozen {
-            for (lim, s) in ph.limiting.iter_mut().zip(p.ctx.throttle_switch) {
+            for (k, s) in p.ctx.throttle_switch.into_iter().enumerate() {
                 if s > 0.0 {
-                    *lim = !*lim;
+                    ph.toggle(k, p.ctx.throttle_raw);
                 }
             }
         } else {
@@ -126,6 +126,10 @@ impl Simulator {
                 && ph.max_dynamic_pressure_pa.is_finite()
                 && p.ctx.q_pa > ph.max_dynamic_pressure_pa
                 && p.ctx.throttle < eta_c;
+            let raw = p.ctx.throttle_raw;
+            ph.limiting[THROTTLE_CLAMP] =
+                ph.burning && ph.clamps && (raw > 1.0 || raw < ph.min_throttle);
+            ph.clamp_high = raw > 1.0;
         }
         ph.frozen = true;
     }
@@ -152,7 +156,7 @@ impl Simulator {
                 });
             }
         }
-        for (k, var) in [Var::Throttle, Var::DynamicPressure]
+        for (k, var) in [Var::Throttle, Var::DynamicPressure, Var::Throttle]
             .into_iter()
             .enumerate()
         {
