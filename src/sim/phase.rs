@@ -193,6 +193,8 @@ struct PhaseRunner<'s, 'r> {
     prev: AxisHistory,
     /// What a user should know about how the phase was flown.
     warnings: Vec<String>,
+    /// The highest dynamic pressure while burning with a q limit, and when.
+    q_peak: (f64, f64),
 }
 
 impl<'s, 'r> PhaseRunner<'s, 'r> {
@@ -274,6 +276,7 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             split: None,
             prev: AxisHistory::new(axes),
             warnings,
+            q_peak: (f64::NEG_INFINITY, f64::NAN),
         })
     }
 
@@ -308,6 +311,15 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
         // The last step counts for the table edges too.
         if p.t > self.cur.t || self.steps == 0 {
             self.prev.remember(self.sim, &self.ph, &p);
+        }
+        let q_max = self.phase.max_dynamic_pressure_pa;
+        let (q_peak, t_peak) = self.q_peak;
+        if q_peak > 1.005 * q_max {
+            self.warnings.push(format!(
+                "phase '{}': the dynamic pressure rose to {q_peak:.0} Pa at t = {t_peak:.3} s, {:.1} % above max_dynamic_pressure_pa ({q_max} Pa): throttling back cannot hold it there (the vehicle dives or the throttle is at its floor); steer to keep it, or constrain it with a path constraint",
+                self.phase.name,
+                100.0 * (q_peak / q_max - 1.0)
+            ));
         }
         let setup = &self.sim.setups[self.pi];
         let table_edges = self
@@ -370,6 +382,7 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
         self.prev.remember(self.sim, &self.ph, &self.cur);
         *self.cur = p;
         self.h_next = h_suggest;
+        self.watch_q();
     }
 
     /// Makes the step just flown (`next`) the current point.
@@ -378,6 +391,18 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
         self.prev.remember(self.sim, &self.ph, &self.cur);
         std::mem::swap(&mut self.cur, &mut self.next);
         self.h_next = h_suggest;
+        self.watch_q();
+    }
+
+    /// Keeps the highest dynamic pressure flown under a q limit.
+    #[inline(always)]
+    fn watch_q(&mut self) {
+        if self.ph.max_dynamic_pressure_pa.is_finite()
+            && self.ph.burning
+            && self.cur.ctx.q_pa > self.q_peak.0
+        {
+            self.q_peak = (self.cur.ctx.q_pa, self.cur.t);
+        }
     }
 
     /// One step and what it crossed; the end of the phase when it came.

@@ -110,11 +110,12 @@ impl std::fmt::Display for EndReason {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             EndReason::Event { var, value, .. } => {
-                // Ten significant digits: the value as the file gave it, not
-                // its round trip through radians (29.999999999999996).
-                let shown = value * var.display_scale();
-                let shown: f64 = format!("{shown:.9e}").parse().unwrap_or(shown);
-                write!(f, "{} = {}", var.key(), shown)
+                write!(
+                    f,
+                    "{} = {}",
+                    var.key(),
+                    as_given(value * var.display_scale())
+                )
             }
             EndReason::TimeLimit { max_duration_s } => write!(f, "time limit ({max_duration_s} s)"),
             EndReason::GroundImpact => write!(f, "ground impact"),
@@ -206,7 +207,7 @@ impl std::fmt::Display for TableEdge {
             "-" => String::new(),
             u => format!(" {u}"),
         };
-        let (lo, hi) = (self.range.0 * k, self.range.1 * k);
+        let (lo, hi) = (as_given(self.range.0 * k), as_given(self.range.1 * k));
         write!(
             f,
             "{}: {} left its breakpoints [{lo}, {hi}]{unit}",
@@ -225,6 +226,12 @@ impl std::fmt::Display for TableEdge {
             self.duration_s, self.first_time_s
         )
     }
+}
+
+/// A value in display units rounded to ten significant digits: what the
+/// file gave, not its round trip through radians (29.999999999999996).
+fn as_given(x: f64) -> f64 {
+    format!("{x:.9e}").parse().unwrap_or(x)
 }
 
 /// One recorded trajectory point.
