@@ -44,7 +44,7 @@ fn both_methods_carry_one_payload_to_the_orbit_under_the_q_limit() {
 
     let run = nlp.run_at(&sqp.x, true).unwrap();
     let end = run.final_state().unwrap();
-    let req = 6_378_165.8568;
+    let req = 6_378_165.856_8;
     for (v, want, tol) in [
         (Var::PerigeeAltitude, 400e3, 150.0),
         (Var::ApogeeAltitude, 400e3, 150.0),

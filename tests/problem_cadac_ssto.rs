@@ -91,7 +91,7 @@ fn the_optimum_holds_q_flies_the_rocket_equation_and_reaches_its_orbit() {
     let a = end.get(Var::SemiMajorAxis);
     assert!((a / (1.0 / (2.0 / r - v * v / mu)) - 1.0).abs() < 1e-9);
     let e = end.get(Var::Eccentricity);
-    let req = 6_378_165.8568;
+    let req = 6_378_165.856_8;
     assert!((end.get(Var::PerigeeAltitude) - (a * (1.0 - e) - req)).abs() < 1e-3);
     assert!((end.get(Var::ApogeeAltitude) - (a * (1.0 + e) - req)).abs() < 1e-3);
     // Faster than circular at burnout: an orbit with its perigee up.

@@ -31,7 +31,7 @@ fn both_methods_carry_the_same_payload_to_the_target_orbit() {
     let end = run.final_state().unwrap();
     // The tolerances (10 m in radius, 0.05 m/s from circular, 0.01° of
     // climb) leave the orbit up to ~100 m from a circle.
-    let req = 6_378_165.8568;
+    let req = 6_378_165.856_8;
     for (v, want, tol) in [
         (Var::PerigeeAltitude, 200e3, 150.0),
         (Var::ApogeeAltitude, 200e3, 150.0),
