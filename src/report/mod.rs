@@ -99,7 +99,7 @@ pub fn notes(run: &Run) -> Vec<String> {
 
 /// The run as a JSON document: `status`, `phases` (name, end_reason, steps,
 /// end, table_edges, warnings), `final`, `warnings` and `table_edges` of
-/// the whole run.
+/// the whole run, and its `delta_v_mps` budget.
 pub fn run_json(source: &str, run: &Run) -> Value {
     let phases: Vec<Value> = run
         .phases
@@ -121,6 +121,11 @@ pub fn run_json(source: &str, run: &Run) -> Value {
         "final": run.final_state().map_or(Value::Null, state_json),
         "warnings": run.warnings().collect::<Vec<_>>(),
         "table_edges": run.table_edges().map(|(ph, e)| table_edge_json(ph, e)).collect::<Vec<_>>(),
+        "delta_v_mps": run.delta_v_budget().map_or(Value::Null, |(ideal, [g, d, st, bp], gain)| json!({
+            "ideal": json_number(ideal), "gravity_loss": json_number(g), "drag_loss": json_number(d),
+            "steering_loss": json_number(st), "back_pressure_loss": json_number(bp),
+            "gained": json_number(gain),
+        })),
     })
 }
 
@@ -143,10 +148,24 @@ pub fn summary(run: &Run) -> String {
         );
     }
     s += &format!("status: {}\n", run.status.name());
+    if let Some(b) = budget_line(run) {
+        s += &b;
+    }
     for note in notes(run) {
         s += &format!("note: {note}\n");
     }
     s
+}
+
+/// The Δv budget of a run that burnt propellant, as a summary line.
+fn budget_line(run: &Run) -> Option<String> {
+    let (ideal, [g, d, st, bp], gain) = run.delta_v_budget()?;
+    (ideal > 0.0).then(|| {
+        format!(
+            "delta-v [m/s]: ideal {ideal:.1} - gravity {g:.1} - drag {d:.1} - steering {st:.1} - back pressure {bp:.1} = {:.1}; inertial speed gained {gain:.1}\n",
+            ideal - g - d - st - bp
+        )
+    })
 }
 
 /// Writes the recorded trajectory as CSV: `phase` (name) then every catalogue key.

@@ -250,6 +250,7 @@ impl Simulator {
             phases: Vec::with_capacity(self.problem.phases.len()),
             trajectory: Vec::new(),
             evaluations: 0,
+            initial_speed_mps: Vector3::new(self.y0[3], self.y0[4], self.y0[5]).norm(),
         };
         let mut t = 0.0;
         let mut y = self.y0;

@@ -254,9 +254,26 @@ pub struct Run {
     pub trajectory: Vec<TrajectoryPoint>,
     /// Derivative evaluations used.
     pub evaluations: usize,
+    /// The inertial speed at the start of the flight.
+    pub initial_speed_mps: f64,
 }
 
 impl Run {
+    /// The Δv budget at the end of the run: (ideal, [gravity, drag,
+    /// steering, back-pressure losses], the gain in inertial speed).
+    pub fn delta_v_budget(&self) -> Option<(f64, [f64; 4], f64)> {
+        let end = self.final_state()?;
+        let losses = [
+            Var::GravityLoss,
+            Var::DragLoss,
+            Var::SteeringLoss,
+            Var::BackPressureLoss,
+        ]
+        .map(|v| end.get(v));
+        let gain = end.get(Var::VelocityInertialNorm) - self.initial_speed_mps;
+        Some((end.get(Var::IdealDeltaV), losses, gain))
+    }
+
     /// Every phase's table edges, in flight order.
     pub fn table_edges(&self) -> impl Iterator<Item = (&str, &TableEdge)> {
         self.phases
