@@ -267,3 +267,53 @@ fn yaw_is_positive_to_the_right_of_the_downrange_direction() {
     assert!((straight - 90.0).abs() < 1e-6, "{straight}");
     assert!(right > 92.0 && left < 88.0, "{right} / {left}");
 }
+
+#[test]
+fn the_local_horizontal_stays_downrange_past_a_quarter_orbit() {
+    // A circular equatorial orbit around a sphere that does not turn, a
+    // 1-N engine held along the local horizontal for half a revolution:
+    // the launch-frame pitch is −90° − (the angle flown around).
+    let text = upper_stage(
+        "steering = { reference = \"local_horizontal\", pitch = { c0 = 0.0 } }",
+        "[planet]\nrotation_rate_radps = 0.0",
+    )
+    .replace(
+        "latitude_deg = 0.0\nlongitude_deg = 0.0\naltitude_m = 120000.0\nazimuth_deg = 90.0\nspeed_inertial_mps = 3000.0\nflight_path_angle_deg = 5.0",
+        "[launch.orbit]\nsemi_major_axis_m = 6.7e6\neccentricity = 0.0\ninclination_deg = 0.0",
+    )
+    .replace("thrust_vac_n = 100e3", "thrust_vac_n = 1.0")
+    .replace(
+        "end = { variable = \"propellant_mass_kg\", value = 0.0 }",
+        "end = { variable = \"time_s\", value = 3000.0 }",
+    )
+    .replace("step_s = 2.0", "step_s = 10.0");
+    assert!(text.contains("[launch.orbit]") && text.contains("value = 3000.0"));
+    let run = fly(&text);
+    let mut past_quarter = 0;
+    let around = |p: &post_opt::sim::TrajectoryPoint| {
+        let v = |k: Var| p.values[k.index()];
+        v(Var::PositionInertialY)
+            .atan2(v(Var::PositionInertialX))
+            .to_degrees()
+            .rem_euclid(360.0)
+    };
+    let start = around(&run.trajectory[0]);
+    for p in &run.trajectory {
+        let nu = (around(p) - start).rem_euclid(360.0);
+        let want = -90.0 - nu;
+        let diff = (deg(p, Var::Pitch) - want).rem_euclid(360.0);
+        let diff = diff.min(360.0 - diff);
+        assert!(
+            diff < 1e-6,
+            "ν = {nu}: pitch {} vs {want}",
+            deg(p, Var::Pitch)
+        );
+        if nu > 90.0 {
+            past_quarter += 1;
+        }
+    }
+    assert!(
+        past_quarter > 50,
+        "the orbit stays short of a quarter ({past_quarter})"
+    );
+}

@@ -380,7 +380,9 @@ impl Ctx {
             env.launch_axes[(1, 1)],
             env.launch_axes[(1, 2)],
         );
-        let horizon = || steering::frame_rows(&up, &z_launch, &up.cross(&y_launch));
+        // Forward: the horizontal in the launch plane (up × its normal),
+        // downrange however far the flight has gone around the planet.
+        let horizon = || steering::frame_rows(&up, &up.cross(&y_launch), &z_launch);
         match frame {
             Frame::Launch => env.launch_axes,
             Frame::LocalHorizontal => horizon(),
