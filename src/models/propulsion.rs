@@ -79,6 +79,11 @@ pub struct ThrustState {
 impl PropulsionSet {
     /// Pre-sums the engines of a vehicle.
     pub fn new(engines: &[Engine]) -> Self {
+        Self::of(engines.iter())
+    }
+
+    /// [`PropulsionSet::new`] of engines picked from a list.
+    pub fn of<'a>(engines: impl ExactSizeIterator<Item = &'a Engine>) -> Self {
         let mut set = PropulsionSet {
             engines: Vec::with_capacity(engines.len()),
             vac_body_n: Vector3::zeros(),

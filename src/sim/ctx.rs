@@ -337,9 +337,36 @@ impl Ctx {
         self.r / self.r.norm()
     }
 
+    /// [`Ctx::value`] of a table axis: the usual ones without the
+    /// catalogue's dispatch.
+    #[inline(always)]
+    pub fn axis_value(&self, var: Var, env: &Env) -> f64 {
+        match var {
+            Var::Mach => self.mach,
+            Var::AlphaDeg => self.alpha,
+            Var::Altitude => self.altitude_m,
+            Var::DynamicPressure => self.q_pa,
+            _ => self.value(var, env),
+        }
+    }
+
     /// The angle (rad) a law commands now.
-    #[inline]
+    #[inline(always)]
     fn law_rad(&self, env: &Env, ph: &PhaseRt, law: &ResolvedLaw) -> f64 {
+        match law {
+            // Time, the usual variable, without the catalogue's dispatch.
+            ResolvedLaw::Poly(p) => p.eval_rad(match p.var {
+                Var::TimeSincePhase => self.t_phase,
+                Var::Time => self.t,
+                v => self.value(v, env),
+            }),
+            _ => self.other_law_rad(env, ph, law),
+        }
+    }
+
+    /// [`Ctx::law_rad`] of a table or a tangent law.
+    #[inline(never)]
+    fn other_law_rad(&self, env: &Env, ph: &PhaseRt, law: &ResolvedLaw) -> f64 {
         match law {
             ResolvedLaw::Poly(p) => p.eval_rad(self.value(p.var, env)),
             ResolvedLaw::Table { k, axis } => match &ph.angle_tables[*k] {
@@ -398,7 +425,7 @@ impl Ctx {
         let a1 = self.law_rad(env, ph, &ph.laws[1]);
         let a2 = self.law_rad(env, ph, &ph.laws[2]);
         match ph.mode {
-            SteeringMode::Euler if ph.frame != Frame::Launch => {
+            SteeringMode::Euler if !matches!(ph.frame, Frame::Launch) => {
                 // Pitch above the frame's horizontal: the launch-frame form
                 // has it from "up".
                 let bl = steering::body_from_launch(a0, a1, a2 - std::f64::consts::FRAC_PI_2);
@@ -464,14 +491,7 @@ impl Ctx {
         let n_aero = ph.n_aero_axes;
         let coeffs = {
             let me = &*self;
-            // The usual table axes without the catalogue's dispatch.
-            let value_of = |var| match var {
-                Var::Mach => me.mach,
-                Var::AlphaDeg => me.alpha,
-                Var::Altitude => me.altitude_m,
-                Var::DynamicPressure => me.q_pa,
-                _ => me.value(var, env),
-            };
+            let value_of = |var| me.axis_value(var, env);
             veh.aero
                 .body(self.alpha_sin_cos, value_of, segments.map(|s| &s[..n_aero]))
         };
@@ -725,7 +745,7 @@ impl Ctx {
     }
 
     /// Full evaluation; returns dy/dt.
-    #[inline]
+    #[inline(never)]
     pub fn eval(&mut self, env: &Env, ph: &PhaseRt, t: f64, t_phase: f64, y: &Y) -> Y {
         self.kinematics(env, ph.structure_mass_kg, t, t_phase, y);
         self.attitude(env, ph);

@@ -84,18 +84,26 @@ pub(super) const DOPRI5: Tableau<6> = Tableau {
     )),
 };
 
-/// Σ a_j·k_j[i] over the nonzero a_j, left to right from the first (no
-/// zero terms: a stage that uses one derivative gets exactly a·k).
+/// y + h·Σ a_j·k_j over the nonzero a_j (j < `upto`), summed left to right
+/// from the first (no zero terms: a stage that uses one derivative gets
+/// exactly y + h·a·k). The test of a_j is made once per stage, not per
+/// component.
 #[inline(always)]
-fn stage_sum<const S: usize>(a: &[f64; S], k: &[Y; S], upto: usize, i: usize) -> f64 {
-    let mut acc: Option<f64> = None;
+fn stage_state<const S: usize>(y: &Y, h: f64, a: &[f64; S], k: &[Y; S], upto: usize) -> Y {
+    let mut acc: Option<Y> = None;
     for j in 0..upto {
-        if a[j] != 0.0 {
-            let t = a[j] * k[j][i];
-            acc = Some(acc.map_or(t, |s| s + t));
+        let aj = a[j];
+        if aj != 0.0 {
+            acc = Some(match acc {
+                None => std::array::from_fn(|i| aj * k[j][i]),
+                Some(s) => std::array::from_fn(|i| s[i] + aj * k[j][i]),
+            });
         }
     }
-    acc.unwrap_or(0.0)
+    match acc {
+        Some(s) => std::array::from_fn(|i| y[i] + h * s[i]),
+        None => std::array::from_fn(|i| y[i] + h * 0.0),
+    }
 }
 
 impl Simulator {
@@ -120,7 +128,7 @@ impl Simulator {
         let mut k = [[0.0f64; 7]; S];
         k[0] = cur.f;
         for s in 1..S {
-            let ys: Y = std::array::from_fn(|i| cur.y[i] + h * stage_sum(&tab.a[s], &k, s, i));
+            let ys = stage_state(&cur.y, h, &tab.a[s], &k, s);
             k[s] = c.eval(
                 &self.env,
                 ph,
@@ -323,7 +331,9 @@ mod tests {
         let mut k = [[0.0f64; 7]; S];
         k[0][0] = lambda;
         for s in 1..S {
-            let ys = 1.0 + h * stage_sum(&tab.a[s], &k, s, 0);
+            let mut y = [0.0; 7];
+            y[0] = 1.0;
+            let ys = stage_state(&y, h, &tab.a[s], &k, s)[0];
             k[s][0] = lambda * ys;
         }
         let y1 = 1.0 + h / tab.b_divisor * (0..S).map(|j| tab.b[j] * k[j][0]).sum::<f64>();

@@ -51,8 +51,14 @@ pub use run::{
 pub struct Simulator {
     problem: Problem,
     env: Env,
-    /// Per phase: what the loop needs of it, resolved once.
+    /// What the phases fly with, resolved once: phases that share their
+    /// vehicle, engines, throttle table, steering tables and q limit share
+    /// a setup.
     setups: Vec<PhaseSetup>,
+    /// Per phase: its index in `setups`.
+    phase_setup: Vec<usize>,
+    /// Per phase: the vehicle's structure after the masses dropped so far.
+    structure_mass_kg: Vec<f64>,
     y0: Y,
 }
 
@@ -73,14 +79,65 @@ struct PhaseSetup {
     /// Per axis: the first axis with the same variable and breakpoints (its
     /// segment always equals that one's, so only the first is watched).
     axis_primary: Vec<usize>,
-    /// Per axis: the table it belongs to, for reports (empty: not a table).
-    axis_tables: Vec<String>,
+
     /// With the dynamic-pressure autothrottle: the axis of the atmosphere's
     /// layers in altitude, whose density gradient the throttle holding q
     /// uses (held, so that it has no jump inside a step).
     density_axis: Option<usize>,
-    /// The vehicle's structure after the masses dropped so far.
-    structure_mass_kg: f64,
+}
+
+/// The table a phase's axis belongs to (named only when a report needs it).
+#[derive(Clone, Copy, Debug)]
+enum AxisTable {
+    /// The vehicle's aerodynamic coefficient of this name.
+    Aero(&'static str),
+    /// The phase's throttle program.
+    Throttle,
+    /// The phase's steering angle `k` (in its mode's law order).
+    Steering(usize),
+    /// The atmosphere's layers (no table of the user's).
+    Atmosphere,
+}
+
+impl PhaseSetup {
+    /// The table axis `k` of the phase belongs to: the vehicle's
+    /// aerodynamic tables' axes come first, then the throttle table's, the
+    /// steering tables' and the atmosphere's layers.
+    fn axis_table(&self, vehicle: &crate::models::propulsion::Vehicle, k: usize) -> AxisTable {
+        let mut first = 0;
+        for (name, t) in vehicle.aero.names().into_iter().zip(vehicle.aero.tables()) {
+            first += t.axes.len();
+            if k < first {
+                return AxisTable::Aero(name);
+            }
+        }
+        if self.density_axis == Some(k) {
+            AxisTable::Atmosphere
+        } else if let Some(j) =
+            (0..3).find(|&j| self.angle_tables[j].is_some() && self.angle_axes[j] == k)
+        {
+            AxisTable::Steering(j)
+        } else {
+            AxisTable::Throttle
+        }
+    }
+}
+
+impl AxisTable {
+    /// The table's name in reports (`vehicle 'stage1' aero.cl`, ...);
+    /// None for the atmosphere's layers.
+    fn describe(self, vehicle: &str, phase: &crate::problem::Phase) -> Option<String> {
+        match self {
+            AxisTable::Aero(name) => Some(format!("vehicle '{vehicle}' aero.{name}")),
+            AxisTable::Throttle => Some(format!("phase '{}' throttle", phase.name)),
+            AxisTable::Steering(k) => Some(format!(
+                "phase '{}' steering.{}",
+                phase.name,
+                phase.steering.mode.angle_names()[k]
+            )),
+            AxisTable::Atmosphere => None,
+        }
+    }
 }
 
 /// Integration state at one instant.
@@ -136,22 +193,41 @@ impl Simulator {
             launch_site_unit: r0 / r0.norm(),
         };
         let mut setups: Vec<PhaseSetup> = Vec::with_capacity(problem.phases.len());
+        let mut phase_setup = Vec::with_capacity(problem.phases.len());
+        let mut structure_mass_kg = Vec::with_capacity(problem.phases.len());
         for (i, ph) in problem.phases.iter().enumerate() {
             let v = &problem.vehicles[ph.vehicle];
-            let engines: Vec<_> = ph.engines.iter().map(|&e| v.engines[e].clone()).collect();
-            let mut axes: Vec<Axis> = v.aero.axes().cloned().collect();
-            let mut axis_tables: Vec<String> = Vec::with_capacity(axes.len());
-            for (name, t) in v.aero.names().into_iter().zip(v.aero.tables()) {
-                axis_tables.extend(
-                    t.axes
-                        .iter()
-                        .map(|_| format!("vehicle '{}' aero.{name}", v.name)),
-                );
+            // Masses dropped by this vehicle since it was switched to.
+            let same_vehicle = problem.phases[..=i]
+                .iter()
+                .rev()
+                .take_while(|p| p.vehicle == ph.vehicle);
+            let dropped: f64 = same_vehicle
+                .flat_map(|p| p.jettison.iter().map(|j| j.mass_kg))
+                .sum();
+            structure_mass_kg.push(v.structure_mass_kg - dropped);
+            let alike = |q: &crate::problem::Phase| {
+                q.vehicle == ph.vehicle
+                    && q.engines == ph.engines
+                    && q.throttle.table() == ph.throttle.table()
+                    && q.max_dynamic_pressure_pa.is_finite()
+                        == ph.max_dynamic_pressure_pa.is_finite()
+                    && q.steering.mode == ph.steering.mode
+                    && (0..3).all(|k| match (&q.steering.angles[k], &ph.steering.angles[k]) {
+                        (AngleLaw::Table(a), AngleLaw::Table(b)) => a == b,
+                        (AngleLaw::Table(_), _) | (_, AngleLaw::Table(_)) => false,
+                        _ => true,
+                    })
+            };
+            if let Some(j) = problem.phases[..i].iter().position(alike) {
+                phase_setup.push(phase_setup[j]);
+                continue;
             }
+            phase_setup.push(setups.len());
+            let mut axes: Vec<Axis> = v.aero.axes().cloned().collect();
             let n_aero_axes = axes.len();
             if let Some(t) = ph.throttle.table() {
                 axes.extend(t.axes.iter().cloned());
-                axis_tables.push(format!("phase '{}' throttle", ph.name));
             }
             let mut angle_axes = [0; 3];
             let angle_tables: [Option<Table>; 3] =
@@ -163,11 +239,6 @@ impl Simulator {
                         };
                         angle_axes[k] = axes.len();
                         axes.push(axis.clone());
-                        axis_tables.push(format!(
-                            "phase '{}' steering.{}",
-                            ph.name,
-                            ph.steering.mode.angle_names()[k]
-                        ));
                         Some(Table {
                             axes: vec![axis],
                             data: t.angles_deg.clone(),
@@ -180,37 +251,29 @@ impl Simulator {
                     }
                     _ => None,
                 });
-            let layers = env.atmosphere.gradient_breakpoints();
-            let density_axis =
-                (ph.max_dynamic_pressure_pa.is_finite() && !layers.is_empty()).then(|| {
-                    axes.push(Axis {
-                        var: crate::state::Var::Altitude,
-                        breakpoints: layers,
-                    });
-                    axis_tables.push(String::new());
-                    axes.len() - 1
+            let layers = if ph.max_dynamic_pressure_pa.is_finite() {
+                env.atmosphere.gradient_breakpoints()
+            } else {
+                Vec::new()
+            };
+            let density_axis = (!layers.is_empty()).then(|| {
+                axes.push(Axis {
+                    var: crate::state::Var::Altitude,
+                    breakpoints: layers,
                 });
+                axes.len() - 1
+            });
             let axis_primary = (0..axes.len())
                 .map(|k| axes.iter().position(|a| *a == axes[k]).unwrap_or(k))
                 .collect();
-            // Masses dropped by this vehicle since it was switched to.
-            let same_vehicle = problem.phases[..=i]
-                .iter()
-                .rev()
-                .take_while(|p| p.vehicle == ph.vehicle);
-            let dropped: f64 = same_vehicle
-                .flat_map(|p| p.jettison.iter().map(|j| j.mass_kg))
-                .sum();
             setups.push(PhaseSetup {
-                propulsion: PropulsionSet::new(&engines),
+                propulsion: PropulsionSet::of(ph.engines.iter().map(|&e| &v.engines[e])),
                 axes,
                 n_aero_axes,
                 angle_tables,
                 angle_axes,
                 axis_primary,
-                axis_tables,
                 density_axis,
-                structure_mass_kg: v.structure_mass_kg - dropped,
             });
         }
         let prop0 = problem
@@ -223,6 +286,8 @@ impl Simulator {
             problem,
             env,
             setups,
+            phase_setup,
+            structure_mass_kg,
             y0,
         }
     }
@@ -270,14 +335,15 @@ impl Simulator {
                 });
             }
             let vehicle = &self.problem.vehicles[phase.vehicle];
-            let setup = &self.setups[pi];
+            let setup = &self.setups[self.phase_setup[pi]];
+            let structure_kg = self.structure_mass_kg[pi];
             if pi == 0 || phase.reload_propellant {
                 y[6] = vehicle.propellant_mass_kg;
             }
             // Resolve c0 of each angle for continuity with the previous phase,
             // in the frame this phase flies its Euler angles in.
             let mut k = Ctx::default();
-            k.kinematics(&self.env, setup.structure_mass_kg, t, 0.0, &y);
+            k.kinematics(&self.env, structure_kg, t, 0.0, &y);
             let tangent = matches!(phase.steering.angles[2], AngleLaw::Tangent(_))
                 && phase.steering.mode == crate::state::SteeringMode::Euler;
             let frame = if tangent {
@@ -328,7 +394,7 @@ impl Simulator {
                 || phase.min_throttle > 0.0;
             let ph = PhaseRt {
                 vehicle,
-                structure_mass_kg: setup.structure_mass_kg,
+                structure_mass_kg: structure_kg,
                 propulsion,
                 mode: phase.steering.mode,
                 laws,

@@ -321,17 +321,24 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
                 100.0 * (q_peak / q_max - 1.0)
             ));
         }
-        let setup = &self.sim.setups[self.pi];
+        let setup = &self.sim.setups[self.sim.phase_setup[self.pi]];
+        let vehicle = &self.sim.problem.vehicles[self.phase.vehicle];
         let table_edges = self
             .prev
             .edges
             .iter()
             .zip(self.ph.axes)
-            .zip(&setup.axis_tables)
-            .filter(|((e, _), table)| (e.0 > 0.0 || e.1 > 0.0) && !table.is_empty())
+            .enumerate()
+            .filter(|(_, (e, _))| e.0 > 0.0 || e.1 > 0.0)
+            .filter_map(|(k, (e, axis))| {
+                let table = setup
+                    .axis_table(vehicle, k)
+                    .describe(&vehicle.name, self.phase)?;
+                Some((e, axis, table))
+            })
             .map(
-                |(((below, above, duration_s, first_time_s), axis), table)| TableEdge {
-                    table: table.clone(),
+                |((below, above, duration_s, first_time_s), axis, table)| TableEdge {
+                    table,
                     axis: axis.var,
                     range: (
                         axis.breakpoints[0],

@@ -104,6 +104,7 @@ pub fn along_rows(
 /// `[BL]`: rows are the body axes in launch-frame components, for Euler angles
 /// applied pitch (about y_L) first, then yaw (about z), then roll (about x_B).
 /// With roll = yaw = 0: x_B = cos θ x_L − sin θ z_L.
+#[inline]
 pub fn body_from_launch(roll: f64, yaw: f64, pitch: f64) -> Matrix3<f64> {
     // Roll and yaw are usually zero: skip their trigonometry.
     let sin_cos = |a: f64| if a == 0.0 { (0.0, 1.0) } else { a.sin_cos() };

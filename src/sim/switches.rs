@@ -57,7 +57,7 @@ impl AxisHistory {
             let v = if j < k {
                 self.values[j]
             } else {
-                p.ctx.value(axis.var, &sim.env)
+                p.ctx.axis_value(axis.var, &sim.env)
             };
             self.values[k] = v;
             let xs = &axis.breakpoints;
@@ -89,7 +89,7 @@ impl Simulator {
     pub(super) fn set_modes(&self, ph: &mut PhaseRt, p: &Point) {
         for (seg, axis) in ph.segments.iter_mut().zip(ph.axes.iter()) {
             let xs = &axis.breakpoints;
-            let x = p.ctx.value(axis.var, &self.env);
+            let x = p.ctx.axis_value(axis.var, &self.env);
             // A located crossing usually lands exactly on the breakpoint: a tie
             // means the held segment is being left across that breakpoint.
             *seg = if !ph.frozen {
@@ -141,7 +141,7 @@ impl Simulator {
         out.clear();
         for (k, (seg, axis)) in watched_axes(ph) {
             let xs = &axis.breakpoints;
-            let now = segment(xs, next.ctx.value(axis.var, &self.env));
+            let now = segment(xs, next.ctx.axis_value(axis.var, &self.env));
             if now != *seg {
                 let (boundary, dir) = if now > *seg {
                     (xs[*seg], Direction::Increasing)
@@ -192,8 +192,8 @@ impl Simulator {
         let mut found: Option<(Ev, Point, f64)> = None;
         for (k, (seg, axis)) in watched_axes(ph) {
             let xs = &axis.breakpoints;
-            let v0 = cur.ctx.value(axis.var, &self.env);
-            let v1 = end.ctx.value(axis.var, &self.env);
+            let v0 = cur.ctx.axis_value(axis.var, &self.env);
+            let v1 = end.ctx.axis_value(axis.var, &self.env);
             let Some(q) = Parabola::through((t_prev, v_prev[k]), (t0, v0), (t1, v1)) else {
                 continue;
             };
@@ -222,7 +222,7 @@ impl Simulator {
             let h_lim = found.as_ref().map_or(h, |f| f.2);
             let probe = |tau: f64| {
                 let p = self.fixed_step(ph, cur, tau, None, run);
-                (sign * (p.ctx.value(axis.var, &self.env) - boundary), p)
+                (sign * (p.ctx.axis_value(axis.var, &self.env) - boundary), p)
             };
             if let Some((tau, p)) = peak_search(probe, h_lim, q.c.abs()) {
                 let ev = Ev {
