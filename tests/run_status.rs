@@ -238,6 +238,30 @@ end = {{ variable = \"time_s\", value = 5.0 }}
 }
 
 #[test]
+fn a_vehicle_that_lifts_off_in_tiny_steps_has_not_hit_the_ground() {
+    // The pad's altitude is zero to a rounding (−1.4e-9 m on an oblate
+    // planet); a 1-µs step climbs less than that, and once made a ground
+    // impact at t = 0.
+    for step in ["1e-6", "1e-5", "1e-3"] {
+        let text = format!(
+            "{}
+[[phase]]
+name = \"vertical\"
+step_s = {step}
+steering.pitch = {{ c0 = 0.0 }}
+end = {{ variable = \"time_s\", value = 0.01 }}
+",
+            BASE.replace("model = \"spherical\"", "model = \"fisher_1960\"")
+        );
+        let run = common::fly(common::parse(&text).0, true);
+        assert_eq!(run.status, RunStatus::Completed, "step {step}");
+        let climbed = run.final_state().unwrap().get(Var::Altitude)
+            - run.trajectory[0].values[Var::Altitude.index()];
+        assert!(climbed > 0.0, "step {step}: {climbed}");
+    }
+}
+
+#[test]
 fn a_step_too_long_for_a_dive_is_a_divergence_not_a_trajectory() {
     // The shuttle with every pitch rate at −0.4 °/s turns its second stage
     // down into the air at 5 km/s: hundreds of g, dynamic pressure in MPa.

@@ -526,7 +526,8 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
         let mut best: Option<(Ev, Point, f64)> = None;
         // A vehicle standing on the ground (altitude zero to rounding, as
         // on the pad) that sinks has hit it: an impact needs no height
-        // to fall from.
+        // to fall from. One that climbs, however little (a short first
+        // step from a pad a rounding below zero), has not.
         let on_ground = |e: &Ev, g0: f64| {
             if e.kind == EvKind::Impact && g0.abs() <= GROUND_TOLERANCE_M {
                 f64::MIN_POSITIVE
@@ -538,11 +539,14 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             .evs
             .iter()
             .zip(self.g_cur.iter().copied())
-            .map(|(e, g0)| (e, on_ground(e, g0)))
-            .chain(self.pending.iter().map(|e| (e, start_side(sim, cur, e))));
-        for (e, g0) in candidates {
+            .map(|(e, g0)| (e, on_ground(e, g0), g0))
+            .chain(self.pending.iter().map(|e| {
+                let g0 = start_side(sim, cur, e);
+                (e, g0, g0)
+            }));
+        for (e, g0, g0_flown) in candidates {
             let g1 = sim.g(e, next);
-            if !crossed(g0, g1, e.dir) {
+            if !crossed(g0, g1, e.dir) || (e.kind == EvKind::Impact && g1 >= g0_flown) {
                 continue;
             }
             if is_time(e.var) && !matches!(e.kind, EvKind::Segment(_)) {
