@@ -95,6 +95,19 @@ fn each_outcome_has_its_code() {
     assert_eq!(code(&o), Some(5), "{}", String::from_utf8_lossy(&o.stdout));
     let o = post_opt(&["compare", short.to_str().unwrap()]);
     assert_eq!(code(&o), Some(5));
+    // A simulation checks the [optimize] table too: its errors are bad
+    // input, not found only when the file is first solved.
+    let text = std::fs::read_to_string(example).unwrap().replacen(
+        "[optimize]",
+        "[optimize]\nmax_iteration = 3",
+        1,
+    );
+    let typo = tmp("typo.toml");
+    std::fs::write(&typo, text).unwrap();
+    let o = post_opt(&["simulate", typo.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(code(&o), Some(2), "{err}");
+    assert!(err.contains("optimize.max_iteration: unknown key"), "{err}");
     let dive = diving_shuttle();
     let o = post_opt(&["compare", dive.to_str().unwrap()]);
     assert_eq!(code(&o), Some(3), "{}", String::from_utf8_lossy(&o.stdout));

@@ -54,13 +54,14 @@ fn an_engine_the_vehicle_lacks_is_an_error_naming_the_key() {
         ("[2]", "no engine 2"),
         ("[0, 0]", "listed twice"),
         ("[-1]", "no engine -1"),
+        ("[]", "lists no engine"),
     ] {
         let text = example(&format!("engines = {list}"), "");
         let e = post_opt::problem::build::parse_toml("t.toml", &text)
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("phase[0].engines[") && e.contains(bad),
+            e.contains("phase[0].engines") && e.contains(bad),
             "{list}: {e}"
         );
     }

@@ -186,6 +186,14 @@ fn orbit_elements_that_are_no_bound_orbit_above_the_surface_are_errors() {
         e.contains("launch.orbit") && e.contains("semi_major_axis_m and eccentricity"),
         "{e}"
     );
+    // A bound orbit whose perigee is under the ground, started past it.
+    let e = err(
+        "[launch.orbit]\nperigee_altitude_m = -200e3\napogee_altitude_m = 600e3\ninclination_deg = 0.0\ntrue_anomaly_deg = 0.0",
+    );
+    assert!(
+        e.contains("launch.orbit.true_anomaly_deg") && e.contains("below the surface"),
+        "{e}"
+    );
     let e = err(&format!("latitude_deg = 3.0\n{ORBIT_ELEMENTS}"));
     assert!(
         e.contains("launch.latitude_deg") && e.contains("orbit gives"),

@@ -152,3 +152,31 @@ fn a_message_with_no_place_or_key_to_give_leaves_them_out() {
         .to_string();
     assert!(e.starts_with("--sweep: launch.azimuth_deg=80:100: "), "{e}");
 }
+
+#[test]
+fn an_end_condition_names_its_own_field() {
+    let e = error_of(|t| {
+        t.replacen(
+            "end = { variable = \"time_s\", value = 25 }",
+            "end = { variable = \"time_s\", valu = 25 }",
+            1,
+        )
+    });
+    assert!(
+        e.starts_with(
+            "shuttle.toml:113:30: phase[1].end.valu: unknown key (did you mean 'value'?)"
+        ),
+        "{e}"
+    );
+    let e = error_of(|t| {
+        t.replacen(
+            "end = { variable = \"time_s\", value = 25 }",
+            "end = [{ variable = \"time_s\", value = \"x\" }]",
+            1,
+        )
+    });
+    assert!(
+        e.contains("phase[1].end[0].value: invalid type: string \"x\", expected a number"),
+        "{e}"
+    );
+}

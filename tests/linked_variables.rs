@@ -37,7 +37,7 @@ fn one_variable_sets_every_linked_path_times_its_factor() {
     let v = &nlp.variables()[0];
     assert_eq!(v.initial, -1.5);
     assert!(
-        v.name.contains("phase.kick.steering.pitch.c1 = "),
+        v.name.contains("phase.kick.steering.pitch.c1, ") && v.name.contains(" (×0.0666"),
         "{}",
         v.name
     );

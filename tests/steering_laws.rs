@@ -152,13 +152,11 @@ fn a_steering_table_interpolates_clamps_or_extrapolates_and_reports_its_edge() {
         let edges: Vec<_> = run.table_edges().collect();
         assert_eq!(edges.len(), 1, "{edges:?}");
         let (phase, e) = edges[0];
-        assert_eq!(
-            (phase, e.table.as_str()),
-            ("burn", "phase 'burn' steering.pitch")
-        );
+        assert_eq!((phase, e.table.as_str()), ("burn", "steering.pitch"));
         assert_eq!(e.axis, Var::TimeSincePhase);
         assert!((e.above - 66.74).abs() < 0.01, "{}", e.above);
-        assert!((e.duration_s - 66.74).abs() < 2.01, "{}", e.duration_s);
+        // Counted from the crossing, located at the last breakpoint.
+        assert!((e.duration_s - e.above).abs() < 1e-6, "{}", e.duration_s);
     }
 }
 

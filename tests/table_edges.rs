@@ -80,12 +80,23 @@ fn beyond_its_breakpoints_a_table_clamps_or_extrapolates_and_the_run_says_so() {
     let e: Vec<_> = run.table_edges().collect();
     assert_eq!(e.len(), 1);
     assert!((e[0].1.below.to_degrees() - 2.0).abs() < 1e-9);
-    // α reaches 0 at 4 s: the steps that ended below count.
+    // α reaches 0 at 4 s (the breakpoint crossing located).
     assert!(
-        (e[0].1.duration_s - 4.0).abs() <= 0.5,
+        (e[0].1.duration_s - 4.0).abs() <= 1e-6,
         "{}",
         e[0].1.duration_s
     );
+    assert_eq!(e[0].1.first_time_s, 0.0);
+    // Entering late: α climbs through 10° at 6 s and stays above it.
+    let (p, _) = common::parse(&text.replace(
+        "steering.alpha = { c0 = -2 }",
+        "steering.alpha = { c0 = 7.0, c1 = 0.5 }",
+    ));
+    let run = common::fly(p, false);
+    let e: Vec<_> = run.table_edges().collect();
+    assert_eq!(e.len(), 1);
+    assert!((e[0].1.first_time_s - 6.0).abs() <= 1e-6, "{:?}", e[0].1);
+    assert!((e[0].1.duration_s - 14.0).abs() <= 1e-6, "{:?}", e[0].1);
 }
 
 #[test]
@@ -116,6 +127,24 @@ fn the_summary_and_the_json_of_a_run_name_the_table_that_left() {
     assert_eq!(e["axis"], "alpha_deg");
     assert!((e["above"].as_f64().unwrap() - 4.9).abs() < 1e-9, "{e}");
     assert_eq!(v["phases"][0]["table_edges"][0]["axis"], "alpha_deg");
+    assert_eq!(e["expected"], false);
+    // An extrapolation given: the user expects the table to be left; the
+    // JSON still records it, the summary does not note it.
+    std::fs::write(&path, glider(14.9, ", extrapolate = \"clamp\"")).unwrap();
+    let out = Command::new(bin)
+        .arg("simulate")
+        .arg(&path)
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(!text.contains("left its breakpoints"), "{text}");
+    let out = Command::new(bin)
+        .args(["simulate", "--json"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["table_edges"][0]["expected"], true, "{v}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

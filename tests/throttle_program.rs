@@ -151,6 +151,17 @@ fn bad_programs_name_their_key() {
         e.contains("phase[4].min_throttle") && e.contains("[0, 1]"),
         "{e}"
     );
+    let e = err("throttle = 0.3\nmin_throttle = 0.4");
+    assert!(
+        e.contains("phase[4].throttle") && e.contains("below min_throttle (0.4)"),
+        "{e}"
+    );
+    // Off stays off under any floor.
+    post_opt::problem::build::parse_toml(
+        "t.toml",
+        &example_with("throttle = 0.0\nmin_throttle = 0.4"),
+    )
+    .unwrap();
     let e = err("throttle = { values = [0.0, 10.0], throttle = [1.0, 1.2] }");
     assert!(
         e.contains("phase[4].throttle.throttle[1]") && e.contains("[0, 1]"),

@@ -25,8 +25,24 @@ pub fn write_csv(path: &Path, run: &Run) -> Result<(), CliError> {
     })
 }
 
+/// Checks a TOML file's `[optimize]` section, if it has one, although a
+/// simulation does not use it: bad input is refused before anything flies.
+pub fn check_optimize(file: &Path) -> Result<(), CliError> {
+    let toml = file
+        .extension()
+        .is_none_or(|e| !e.eq_ignore_ascii_case("json"));
+    if toml {
+        let src = post_opt::nlp::Source::read(file)?;
+        if src.file.optimize.is_some() {
+            post_opt::nlp::SimNlp::from_source(&src)?;
+        }
+    }
+    Ok(())
+}
+
 pub fn run(file: &Path, csv: Option<&Path>, json: bool, plot: &PlotArgs) -> Result<Exit, CliError> {
     let problem = Problem::from_path(file)?;
+    check_optimize(file)?;
     let source = problem.source.clone();
     let run = match Simulator::new(problem).run(RunOptions {
         record: csv.is_some() || plot.plot.is_some(),

@@ -75,6 +75,9 @@ pub struct Table {
     pub data: Vec<f64>,
     /// Beyond the breakpoints.
     pub extrapolate: Extrapolate,
+    /// `extrapolate` was given: lookups beyond the breakpoints are
+    /// expected, reported in the run's records but not noted.
+    pub edges_expected: bool,
 }
 
 impl Table {
@@ -84,6 +87,7 @@ impl Table {
             axes: Vec::new(),
             data: vec![value],
             extrapolate: Extrapolate::Clamp,
+            edges_expected: false,
         }
     }
 
@@ -266,6 +270,7 @@ mod tests {
             ],
             data: vec![1.0, 2.0, 3.0, 10.0, 20.0, 30.0],
             extrapolate: Extrapolate::Clamp,
+            edges_expected: false,
         };
         let v = t.eval(|var| if var == Var::AlphaDeg { 0.25 } else { 3.0 });
         // row 0 at mach 3: 2.5; row 1: 25; alpha 0.25 → 2.5 + 0.25*22.5

@@ -186,6 +186,7 @@ fn variable(
             ));
         }
     }
+    // "a, b (×0.8)": the variable goes into each path, times its factor.
     let name = paths
         .iter()
         .zip(&factors)
@@ -193,11 +194,11 @@ fn variable(
             if *f == 1.0 {
                 path.clone()
             } else {
-                format!("{f}×{path}")
+                format!("{path} (×{f})")
             }
         })
         .collect::<Vec<_>>()
-        .join(" = ");
+        .join(", ");
     let v_path = &name;
     let lower = v.lower.unwrap_or(f64::NEG_INFINITY);
     let upper = v.upper.unwrap_or(f64::INFINITY);

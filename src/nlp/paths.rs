@@ -324,8 +324,13 @@ impl Slot {
             ),
             ["vehicle", v, f] => Slot::Vehicle(
                 vehicle_idx(v)?,
-                VehicleField::from_key(f)
-                    .ok_or_else(|| no_field("vehicle", f, VehicleField::keys()))?,
+                VehicleField::from_key(f).ok_or_else(|| {
+                    let mut m = no_field("vehicle", f, VehicleField::keys());
+                    if EngineField::from_key(f).is_some() {
+                        m += &format!(" ('{f}' is an engine's: vehicle.NAME.engine[i].{f})");
+                    }
+                    m
+                })?,
             ),
             ["vehicle", v, e, f] => {
                 let vi = vehicle_idx(v)?;
@@ -371,7 +376,7 @@ impl Slot {
                         let n = af.values.as_ref().map_or(0, Vec::len);
                         if i >= n {
                             return Err(format!(
-                                "phase '{p}''s steering.{} table has {n} points, no {name}[{i}]",
+                                "phase '{p}': its steering.{} table has {n} points, no {name}[{i}]",
                                 angle.key()
                             ));
                         }
@@ -388,13 +393,13 @@ impl Slot {
                     }
                     _ if table => {
                         return Err(format!(
-                            "phase '{p}''s steering.{} is a table: its paths are values[i] and angles_deg[i], not '{c}'",
+                            "phase '{p}': its steering.{} is a table: its paths are values[i] and angles_deg[i], not '{c}'",
                             angle.key()
                         ));
                     }
                     _ if tangent => {
                         return Err(format!(
-                            "phase '{p}''s steering.{} is a tangent law: its paths are a, b, c and d, not '{c}'",
+                            "phase '{p}': its steering.{} is a tangent law: its paths are a, b, c and d, not '{c}'",
                             angle.key()
                         ));
                     }
@@ -449,7 +454,7 @@ impl Slot {
                         let n = prog.values.as_ref().map_or(0, Vec::len);
                         if i >= n {
                             return Err(format!(
-                                "phase '{p}''s throttle table has {n} points, no {name}[{i}]"
+                                "phase '{p}': its throttle table has {n} points, no {name}[{i}]"
                             ));
                         }
                         let col = if name == "values" {
@@ -461,12 +466,12 @@ impl Slot {
                     }
                     _ if prog.values.is_some() => {
                         return Err(format!(
-                            "phase '{p}''s throttle is a table: its paths are throttle.values[i] and throttle.throttle[i], not '{c}'"
+                            "phase '{p}': its throttle is a table: its paths are throttle.values[i] and throttle.throttle[i], not '{c}'"
                         ));
                     }
                     _ => {
                         return Err(format!(
-                            "phase '{p}''s throttle is a polynomial: its paths are throttle.c0 .. throttle.c3, not '{c}'"
+                            "phase '{p}': its throttle is a polynomial: its paths are throttle.c0 .. throttle.c3, not '{c}'"
                         ));
                     }
                 }

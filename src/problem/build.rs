@@ -208,6 +208,15 @@ impl Builder<'_> {
             let (r, v) = self.orbit_state(o, planet, &lp.key("orbit"))?;
             let fixed = nalgebra::Vector3::new(r[0], r[1], r[2]);
             let (lat, h) = planet.geodetic(&fixed);
+            if h < 0.0 {
+                return Err(self.err(
+                    &lp.key("orbit").key("true_anomaly_deg"),
+                    format!(
+                        "puts the start {:.0} m below the surface (the orbit dips under it there): start where it is above, or raise the perigee",
+                        -h
+                    ),
+                ));
+            }
             let lon = fixed.y.atan2(fixed.x);
             let azimuth_rad = match l.azimuth_deg {
                 Some(a) => self.finite(a, &lp.key("azimuth_deg"))?.to_radians(),
@@ -647,6 +656,7 @@ impl Builder<'_> {
             axes,
             data,
             extrapolate: extrapolate(t.extrapolate),
+            edges_expected: t.extrapolate.is_some(),
         })
     }
 
@@ -720,6 +730,7 @@ impl Builder<'_> {
                     }],
                     data: ts.clone(),
                     extrapolate: extrapolate(prog.extrapolate),
+                    edges_expected: prog.extrapolate.is_some(),
                 }))
             }
             (Some(_), None) => Err(self.err(
@@ -821,6 +832,7 @@ impl Builder<'_> {
                 breakpoints: xs.iter().map(|x| x / scale).collect(),
                 angles_deg: angles.clone(),
                 linear: extrapolate(f.extrapolate) == Extrapolate::Linear,
+                edges_expected: f.extrapolate.is_some(),
             }));
         }
         if let Some(c0) = f.c0 {
@@ -968,6 +980,25 @@ impl Builder<'_> {
                 }
                 None => prev.map_or(0.0, |pr| pr.min_throttle),
             };
+            // A constant throttle under the floor would silently fly the
+            // floor (0 stays 0: the engines are off).
+            if let ThrottleLaw::Constant(x) = throttle
+                && x > 0.0
+                && x < min_throttle
+            {
+                let key = if pf.throttle.is_some() {
+                    p.key("throttle")
+                } else {
+                    p.key("min_throttle")
+                };
+                return Err(self.err(
+                    &key,
+                    format!(
+                        "a constant throttle of {x} is below min_throttle ({min_throttle}{}): it would fly {min_throttle}; lower min_throttle or raise the throttle",
+                        if pf.min_throttle.is_none() { ", from the phase before" } else { "" }
+                    ),
+                ));
+            }
             let max_sensed_acceleration_mps2 = match pf.max_sensed_acceleration_mps2 {
                 Some(a) => {
                     self.check(
@@ -994,15 +1025,25 @@ impl Builder<'_> {
             let engines = match &pf.engines {
                 Some(list) => {
                     let ep = p.key("engines");
+                    if list.is_empty() {
+                        return Err(self.err(
+                            &ep,
+                            "lists no engine: give the indices of the engines that burn (for a phase without thrust, throttle = 0)",
+                        ));
+                    }
                     let mut set: Vec<usize> = Vec::with_capacity(list.len());
                     for (j, &e) in list.iter().enumerate() {
                         if e < 0 || e as usize >= n_engines {
+                            let which = match n_engines {
+                                0 => "it has no engines".to_string(),
+                                1 => "its only engine is 0".to_string(),
+                                n => format!("its engines are 0 to {}", n - 1),
+                            };
                             return Err(self.err(
                                 &ep.index(j),
                                 format!(
-                                    "vehicle '{}' has no engine {e}: its engines are 0 to {}",
-                                    vehicles[vehicle].name,
-                                    n_engines as i64 - 1
+                                    "vehicle '{}' has no engine {e}: {which}",
+                                    vehicles[vehicle].name
                                 ),
                             ));
                         }
@@ -1038,12 +1079,14 @@ impl Builder<'_> {
                     .flat_map(|o| o.jettison.iter().map(|d| d.mass_kg))
                     .chain(jettison.iter().map(|d: &Jettison| d.mass_kg))
                     .sum();
-                let structure = vehicles[vehicle].structure_mass_kg;
+                // From the vehicle's own structure: not its payload, nor
+                // what it carries.
+                let structure = f.vehicles[vehicle].structure_mass_kg;
                 if before + mass_kg >= structure {
                     return Err(self.err(
                         &jp.key("mass_kg"),
                         format!(
-                            "dropping {mass_kg} kg would leave vehicle '{}' no structure: its structure (payload and what it carries included) is {structure} kg{}",
+                            "dropping {mass_kg} kg would leave vehicle '{}' no structure: its structure_mass_kg is {structure} kg{} (a jettison comes out of the structure, not the payload)",
                             vehicles[vehicle].name,
                             if before > 0.0 { format!(", of which {before} kg are already dropped") } else { String::new() }
                         ),

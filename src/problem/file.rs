@@ -556,13 +556,36 @@ pub(crate) fn default_poly_var() -> String {
 }
 
 /// One end condition or several (the first met ends the phase).
-#[derive(Clone, Debug, Deserialize, Serialize)]
+#[derive(Clone, Debug, Serialize)]
 #[serde(untagged)]
 pub enum EndsFile {
     /// A single condition.
     One(EndFile),
     /// Several; the first met ends the phase.
     Many(Vec<EndFile>),
+}
+
+impl<'de> Deserialize<'de> for EndsFile {
+    /// A table or an array of tables, each read as an [`EndFile`] (so that
+    /// its own errors name the field, which an untagged enum would not).
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = EndsFile;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an end condition { variable = ..., value = ... }, or an array of them")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<EndsFile, A::Error> {
+                EndFile::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(EndsFile::One)
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<EndsFile, A::Error> {
+                Vec::<EndFile>::deserialize(serde::de::value::SeqAccessDeserializer::new(seq))
+                    .map(EndsFile::Many)
+            }
+        }
+        d.deserialize_any(Visit)
+    }
 }
 
 /// The phase ends when `variable` reaches `value` (in the variable's unit).

@@ -82,16 +82,19 @@ pub fn table_edge_json(phase: &str, e: &TableEdge) -> Value {
         "above": json_number(e.above * k),
         "duration_s": json_number(e.duration_s),
         "first_time_s": json_number(e.first_time_s),
+        "expected": e.expected,
     })
 }
 
 /// What a run says besides its states: its warnings, then one line per
-/// table lookup that left its table.
+/// table lookup that left its table (but tables whose `extrapolate` was
+/// given: their users expect it).
 pub fn notes(run: &Run) -> Vec<String> {
     run.warnings()
         .map(str::to_string)
         .chain(
             run.table_edges()
+                .filter(|(_, e)| !e.expected)
                 .map(|(phase, e)| format!("phase '{phase}': {e}")),
         )
         .collect()

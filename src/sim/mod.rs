@@ -124,16 +124,34 @@ impl PhaseSetup {
 }
 
 impl AxisTable {
-    /// The table's name in reports (`vehicle 'stage1' aero.cl`, ...);
-    /// None for the atmosphere's layers.
-    fn describe(self, vehicle: &str, phase: &crate::problem::Phase) -> Option<String> {
+    /// The table's name in reports (`vehicle 'stage1' aero.cl`, the phase's
+    /// own `throttle` and `steering.pitch`) and whether leaving it is
+    /// expected (its `extrapolate` given); None for the atmosphere's layers.
+    fn describe(
+        self,
+        vehicle: &crate::models::propulsion::Vehicle,
+        phase: &crate::problem::Phase,
+        setup: &PhaseSetup,
+    ) -> Option<(String, bool)> {
         match self {
-            AxisTable::Aero(name) => Some(format!("vehicle '{vehicle}' aero.{name}")),
-            AxisTable::Throttle => Some(format!("phase '{}' throttle", phase.name)),
-            AxisTable::Steering(k) => Some(format!(
-                "phase '{}' steering.{}",
-                phase.name,
-                phase.steering.mode.angle_names()[k]
+            AxisTable::Aero(name) => {
+                let names = vehicle.aero.names();
+                let k = names.iter().position(|n| *n == name)?;
+                let expected = vehicle.aero.tables()[k].edges_expected;
+                Some((format!("vehicle '{}' aero.{name}", vehicle.name), expected))
+            }
+            AxisTable::Throttle => {
+                let expected = match &phase.throttle {
+                    crate::problem::ThrottleLaw::Table(t) => t.edges_expected,
+                    _ => false,
+                };
+                Some(("throttle".to_string(), expected))
+            }
+            AxisTable::Steering(k) => Some((
+                format!("steering.{}", phase.steering.mode.angle_names()[k]),
+                setup.angle_tables[k]
+                    .as_ref()
+                    .is_some_and(|t| t.edges_expected),
             )),
             AxisTable::Atmosphere => None,
         }
@@ -247,6 +265,7 @@ impl Simulator {
                             } else {
                                 Extrapolate::Clamp
                             },
+                            edges_expected: t.edges_expected,
                         })
                     }
                     _ => None,

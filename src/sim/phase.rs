@@ -333,12 +333,13 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             .filter_map(|(k, (e, axis))| {
                 let table = setup
                     .axis_table(vehicle, k)
-                    .describe(&vehicle.name, self.phase)?;
+                    .describe(vehicle, self.phase, setup)?;
                 Some((e, axis, table))
             })
             .map(
-                |((below, above, duration_s, first_time_s), axis, table)| TableEdge {
+                |((below, above, duration_s, first_time_s), axis, (table, expected))| TableEdge {
                     table,
+                    expected,
                     axis: axis.var,
                     range: (
                         axis.breakpoints[0],
@@ -716,8 +717,18 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             }
             sim.set_modes(&mut self.ph, &p);
             p.f = p.ctx.eval(&sim.env, &self.ph, p.t, p.tp, &p.y);
-            p.integ = p.ctx.integrands(&self.ph);
             self.run.evaluations += 1;
+            // A switch can make another due at once (a density layer
+            // crossed, the throttle holding q jumps past the command):
+            // take it here, or the step would start in the wrong mode.
+            for _ in 0..3 {
+                let due = p.ctx.throttle_switch.iter().position(|&s| s > 0.0);
+                let Some(k) = due else { break };
+                self.ph.toggle(k, p.ctx.throttle_raw);
+                p.f = p.ctx.eval(&sim.env, &self.ph, p.t, p.tp, &p.y);
+                self.run.evaluations += 1;
+            }
+            p.integ = p.ctx.integrands(&self.ph);
             self.set_g_cur(Some(&p));
             self.move_to(p, h_suggest);
             return Ok(None);

@@ -184,8 +184,11 @@ pub struct PhaseOutcome {
 /// or extrapolated, as the table says).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TableEdge {
-    /// Which table (`vehicle 'stage1' aero.cl`, `phase 'boost' throttle`, ...).
+    /// Which table (`vehicle 'stage1' aero.cl`, or the phase's `throttle`,
+    /// `steering.pitch`, ...).
     pub table: String,
+    /// The table's `extrapolate` was given: its user expected this.
+    pub expected: bool,
     /// The axis that left.
     pub axis: Var,
     /// The axis's range (SI).
@@ -194,7 +197,8 @@ pub struct TableEdge {
     pub below: f64,
     /// The farthest it went above the last breakpoint (SI; 0: never).
     pub above: f64,
-    /// How long it was outside (the steps that ended outside).
+    /// How long it was outside (the parts of steps beyond the breakpoints,
+    /// the axis taken linear over a step).
     pub duration_s: f64,
     /// When it first was.
     pub first_time_s: f64,
@@ -215,16 +219,26 @@ impl std::fmt::Display for TableEdge {
             self.axis.key()
         )?;
         if self.below > 0.0 {
-            write!(f, ", up to {:.4}{unit} below", self.below * k)?;
+            write!(f, ", up to {}{unit} below", amount(self.below * k))?;
         }
         if self.above > 0.0 {
-            write!(f, ", up to {:.4}{unit} above", self.above * k)?;
+            write!(f, ", up to {}{unit} above", amount(self.above * k))?;
         }
         write!(
             f,
             ", for {:.3} s from t = {:.3} s",
             self.duration_s, self.first_time_s
         )
+    }
+}
+
+/// How far an axis went beyond its table: four decimals, or four
+/// significant digits when that would print zero.
+fn amount(x: f64) -> String {
+    if x.abs() < 1e-3 {
+        format!("{x:.3e}")
+    } else {
+        format!("{x:.4}")
     }
 }
 

@@ -43,17 +43,16 @@ impl AxisHistory {
     }
 
     /// Stores the time and table-axis values of `p`, a point the flight
-    /// passed through, and counts the step to it for the axes outside
-    /// their tables.
+    /// passed through, and counts the part of the step to it that each
+    /// axis spent outside its table (the axis taken linear over the step:
+    /// a located crossing ends or starts a step on the breakpoint).
     pub fn remember(&mut self, sim: &Simulator, ph: &PhaseRt, p: &Point) {
-        let step = if self.t.is_finite() {
-            p.t - self.t
-        } else {
-            0.0
-        };
+        let (t0, first) = (self.t, !self.t.is_finite());
+        let step = if first { 0.0 } else { p.t - t0 };
         self.t = p.t;
         for (k, axis) in ph.axes.iter().enumerate() {
             let j = ph.axis_primary[k];
+            let v0 = self.values[k];
             let v = if j < k {
                 self.values[j]
             } else {
@@ -62,13 +61,33 @@ impl AxisHistory {
             self.values[k] = v;
             let xs = &axis.breakpoints;
             let (lo, hi) = (xs[0], xs[xs.len() - 1]);
-            if v < lo || v > hi {
+            // How far beyond the table (negative inside).
+            let beyond = |x: f64| (lo - x).max(x - hi);
+            let e1 = beyond(v);
+            let e0 = if first { e1 } else { beyond(v0) };
+            // The fraction of the step outside, from its end backwards.
+            let outside = if e0 >= 0.0 && e1 >= 0.0 {
+                if e0 > 0.0 || e1 > 0.0 { 1.0 } else { 0.0 }
+            } else if e1 > 0.0 {
+                e1 / (e1 - e0)
+            } else if e0 > 0.0 {
+                -e0 / (e1 - e0)
+            } else {
+                0.0
+            };
+            if e1 > 0.0 || e0 > 0.0 {
                 let e = &mut self.edges[k];
                 e.0 = e.0.max(lo - v);
                 e.1 = e.1.max(v - hi);
-                e.2 += step;
+                e.2 += outside * step;
                 if e.3.is_nan() {
-                    e.3 = p.t;
+                    e.3 = if first {
+                        p.t
+                    } else if e0 >= 0.0 {
+                        t0
+                    } else {
+                        p.t - outside * step
+                    };
                 }
             }
         }

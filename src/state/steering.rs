@@ -47,6 +47,9 @@ pub struct AngleTable {
     pub angles_deg: Vec<f64>,
     /// Beyond the ends: the end interval's line continued (else held).
     pub linear: bool,
+    /// `extrapolate` was given: leaving the breakpoints is expected (not
+    /// noted in the summary).
+    pub edges_expected: bool,
 }
 
 /// tan θ = (a + b·t)/(c + d·t), t the time since the phase began, θ the
