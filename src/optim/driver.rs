@@ -88,10 +88,17 @@ impl<'a> State<'a> {
             evaluations: 1,
             history: Vec::new(),
         })?;
-        let sc = Scaled::new(nlp, e0.f);
+        let mut sc = Scaled::new(nlp, e0.f);
         let xh: Vec<f64> = x0.iter().zip(&sc.typ).map(|(x, t)| x / t).collect();
+        if nlp.objective().is_none() {
+            sc.origin = Some(xh.clone());
+        }
         let e = Eval {
-            f: e0.f / sc.fs,
+            f: if nlp.objective().is_none() {
+                0.0
+            } else {
+                e0.f / sc.fs
+            },
             c: e0.c.iter().zip(&sc.cs).map(|(c, s)| c / s).collect(),
         };
         let st = State {
@@ -105,10 +112,11 @@ impl<'a> State<'a> {
         Ok((st, (xh, e)))
     }
 
-    /// User-facing objective of a scaled evaluation.
+    /// User-facing objective of a scaled evaluation (targeting: the
+    /// scaled change ½‖Δu‖²).
     pub fn objective(&self, e: &Eval) -> f64 {
         match self.sc.nlp.objective() {
-            None => 0.0,
+            None => e.f,
             Some(o) => {
                 let f = e.f * self.sc.fs;
                 if o.maximize { -f } else { f }
@@ -140,8 +148,8 @@ impl<'a> State<'a> {
     }
 
     /// Derivatives at `xh` with `fd_step` (or the ones given), counted; the
-    /// gradient is zero when targeting. `Err` (the iteration logged)
-    /// carries the reason.
+    /// gradient of the targeting objective is exact, x̂ − x̂₀. `Err` (the
+    /// iteration logged) carries the reason.
     pub fn derivatives(
         &mut self,
         k: usize,
@@ -162,11 +170,11 @@ impl<'a> State<'a> {
             }
         };
         self.evaluations += sens.evaluations;
-        let g = if self.targeting() {
-            vec![0.0; xh.len()]
-        } else {
-            sens.grad.clone()
-        };
+        let mut sens = sens;
+        if let Some(o) = &self.sc.origin {
+            sens.grad = xh.iter().zip(o).map(|(a, b)| a - b).collect();
+        }
+        let g = sens.grad.clone();
         Ok((sens, g))
     }
 

@@ -131,7 +131,8 @@ impl Status {
 pub struct Iteration {
     /// Iteration number (0 = the start).
     pub iteration: usize,
-    /// Objective in the user's sense and units (0 when targeting).
+    /// Objective in the user's sense and units (targeting: the scaled
+    /// change ½‖Δu‖² from the start).
     pub objective: f64,
     /// Largest violation in units of each constraint's tolerance (≤ 1 = met).
     pub max_violation: f64,
@@ -152,7 +153,8 @@ pub struct Solution {
     pub message: String,
     /// The best point found, in the problem's variables.
     pub x: Vec<f64>,
-    /// Objective in the user's sense (0 when targeting).
+    /// Objective in the user's sense (targeting: ½‖Δu‖², Δu the scaled
+    /// change of the variables).
     pub objective: f64,
     /// Raw constraint values at `x` (eq: value − target; ineq: ≤ 0 form).
     pub c: Vec<f64>,

@@ -104,6 +104,9 @@ pub(crate) struct Scaled<'a> {
     pub fd_schedule: super::fd::Schedule,
     /// Order of work for the finite-difference Hessian's points.
     pub hessian_schedule: super::fd::Schedule,
+    /// Targeting (no objective): the scaled start, from which f̂ is
+    /// ½‖x̂ − x̂₀‖², the scaled change of the variables.
+    pub origin: Option<Vec<f64>>,
 }
 
 impl<'a> Scaled<'a> {
@@ -128,7 +131,19 @@ impl<'a> Scaled<'a> {
                 .collect(),
             fd_schedule: Default::default(),
             hessian_schedule: Default::default(),
+            origin: None,
         }
+    }
+
+    /// ½‖x̂ − x̂₀‖², the targeting objective (0 when optimizing).
+    pub fn change(&self, xh: &[f64]) -> f64 {
+        self.origin.as_ref().map_or(0.0, |o| {
+            0.5 * xh
+                .iter()
+                .zip(o)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+        })
     }
 
     pub fn unscale(&self, xh: &[f64]) -> Vec<f64> {
@@ -137,21 +152,29 @@ impl<'a> Scaled<'a> {
 
     /// Scaled evaluation.
     pub fn eval(&self, xh: &[f64]) -> Result<Eval, EvalError> {
-        self.scaled(self.nlp.eval(&self.unscale(xh))?)
+        self.scaled(xh, self.nlp.eval(&self.unscale(xh))?)
     }
 
     /// [`Scaled::eval`] at `xh`, near `base` (see [`Nlp::eval_near`]).
     pub fn eval_near(&self, base: &[f64], xh: &[f64]) -> Result<Eval, EvalError> {
-        self.scaled(self.nlp.eval_near(&self.unscale(base), &self.unscale(xh))?)
+        self.scaled(
+            xh,
+            self.nlp.eval_near(&self.unscale(base), &self.unscale(xh))?,
+        )
     }
 
-    /// An unscaled evaluation in scaled units; non-finite values are an error.
-    fn scaled(&self, e: Eval) -> Result<Eval, EvalError> {
+    /// An unscaled evaluation at `xh` in scaled units (targeting: f̂ the
+    /// change from the start); non-finite values are an error.
+    pub fn scaled(&self, xh: &[f64], e: Eval) -> Result<Eval, EvalError> {
         if !e.f.is_finite() || e.c.iter().any(|v| !v.is_finite()) {
             return Err(EvalError("non-finite objective or constraint".into()));
         }
         Ok(Eval {
-            f: e.f / self.fs,
+            f: if self.origin.is_some() {
+                self.change(xh)
+            } else {
+                e.f / self.fs
+            },
             c: e.c.iter().zip(&self.cs).map(|(c, s)| c / s).collect(),
         })
     }

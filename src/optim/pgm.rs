@@ -92,6 +92,8 @@ impl Pgm {
 impl Solver for Pgm {
     fn iterate(&mut self, st: &mut State, k: usize) -> Progress {
         let settings = &self.settings;
+        // Targeting minimizes the scaled change ½‖x̂ − x̂₀‖² (the driver's
+        // objective): only the weights and the infeasibility test see it.
         let (n, targeting) = (self.x.len(), st.targeting());
         let (xh, e) = (self.x.clone(), self.e.clone());
         let mut desired = self.desired;
@@ -113,11 +115,7 @@ impl Solver for Pgm {
         // Convergence is measured as SQP measures it, in û; POST's cost-change
         // rule takes the optimality relative to the cost gradient (PGM.md).
         let g_scale = norm_inf(&g).max(1.0);
-        let kkt = if targeting {
-            0.0
-        } else {
-            optimality(&st.sc, &xh, &g, &sens.jac, &e.c)
-        };
+        let kkt = optimality(&st.sc, &xh, &g, &sens.jac, &e.c);
         for (j, w) in w_inv_sqrt.iter().enumerate() {
             g[j] *= w;
             sens.jac.iter_mut().for_each(|row| row[j] *= w);
@@ -141,7 +139,7 @@ impl Solver for Pgm {
         let viol = st.sc.violation(&e.c);
         let opt = kkt;
         st.log(k, &e, opt, last_step);
-        if viol <= 1.0 && (targeting || opt <= settings.optimality_tolerance) {
+        if viol <= 1.0 && opt <= settings.optimality_tolerance {
             return Progress::stop(
                 Status::Converged,
                 "constraints met and projected gradient small",
@@ -178,8 +176,11 @@ impl Solver for Pgm {
                 return Progress::stop(Status::LineSearchFailed, msg, k);
             }
         }
+        // A projected gradient at rounding level (a square system: no
+        // freedom left) gives no optimization step, and no trials of one.
         let gp2 = dot(&gp, &gp);
-        let du_o: Vec<f64> = if targeting || gp2 == 0.0 {
+        let no_freedom = gp2.sqrt() <= 1e-8 * norm_inf(&g).max(1e-300);
+        let du_o: Vec<f64> = if gp2 == 0.0 || no_freedom {
             vec![0.0; n]
         } else {
             let kk = desired / gp2;
@@ -209,7 +210,7 @@ impl Solver for Pgm {
             )
         };
         let mut tried: Vec<(f64, Vec<f64>, Eval)> = Vec::new();
-        let alphas: &[f64] = if targeting {
+        let alphas: &[f64] = if no_freedom {
             &[0.0]
         } else {
             &[0.0, 0.5, 1.0, 2.0]
@@ -241,7 +242,7 @@ impl Solver for Pgm {
         for &a in alphas {
             attempt(a, st, &mut tried);
         }
-        if !targeting && tried.len() == 4 {
+        if !no_freedom && tried.len() == 4 {
             // Minimum of the quadratic through α = 0, 1, 2 in cost.
             let (f0, f1, f2) = (tried[0].2.f, tried[2].2.f, tried[3].2.f);
             let curv = f2 - 2.0 * f1 + f0;
@@ -254,7 +255,7 @@ impl Solver for Pgm {
         }
         // None better than the correction alone: the cost is curved on a
         // shorter scale than the desired change; backtrack along the step.
-        if !targeting && tried.len() >= 2 {
+        if !no_freedom && tried.len() >= 2 {
             let f_corr = tried[0].2.f;
             let v0 = st.sc.violation(&tried[0].2.c).max(10.0);
             let better = |t: &(f64, Vec<f64>, Eval), st: &State| {
@@ -322,7 +323,7 @@ impl Solver for Pgm {
                 k + 1,
             );
         };
-        if !targeting && viol <= 1.0 && v_corr > viol.max(1.0) && alpha == 0.0 && e.f <= et.f {
+        if viol <= 1.0 && v_corr > viol.max(1.0) && alpha == 0.0 && e.f <= et.f {
             st.stalled_once_more();
         }
         let change = f_corr - corrected(&et);
@@ -330,7 +331,7 @@ impl Solver for Pgm {
         // convergence while the desired change is still above the cost
         // tolerance: it only says that the step was too long.
         let cost_tol = 1e-7 * e.f.abs().max(1.0);
-        if !targeting && change.abs() < cost_tol && (alpha > 0.0 || desired <= cost_tol) {
+        if change.abs() < cost_tol && (alpha > 0.0 || desired <= cost_tol) {
             st.stalled_once_more();
         } else {
             st.moving();
@@ -340,7 +341,7 @@ impl Solver for Pgm {
         }
         // Off the constraints the trials are chosen for feasibility, and the
         // corrected cost says nothing of the step's size: keep it.
-        if !targeting && !infeasible {
+        if !infeasible {
             desired = if change > 0.0 {
                 (1.5 * change).min(10.0 * desired)
             } else {

@@ -17,8 +17,11 @@
 //! with 1/16 of the finite-difference step before the solver gives up: a
 //! forward difference that straddles a small jump of the simulation (a
 //! located switch moving onto the step grid) gives a column of nonsense.
-//! Without an objective (targeting) the QP minimizes ½‖d‖²: the minimum-norm
-//! change of the scaled variables that meets the linearized targets.
+//! Without an objective (targeting) the objective is ½‖x̂ − x̂₀‖², the
+//! scaled change from the start, with its exact gradient and an identity
+//! first Hessian: the first QP step is the minimum-norm one, and the solve
+//! ends at the smallest change that meets the targets (not merely the first
+//! point that meets them).
 
 use super::dense::{dot, identity, mat_vec, norm_inf};
 use super::driver::{Progress, Solver, State};
@@ -134,7 +137,8 @@ impl Sqp {
 
     /// The derivatives at the point (at the start of a small problem with
     /// the Hessian, in one batch), the KKT multipliers, and the Hessian
-    /// approximation updated (identity when targeting).
+    /// approximation updated (from the identity when targeting: the
+    /// objective's own Hessian).
     fn derivatives(&mut self, st: &mut State, k: usize) -> Result<(Local, Vec<bool>), String> {
         let settings = &self.settings;
         let start_batch = if k == 0 && self.fd_hessian && !self.targeting {
@@ -164,7 +168,7 @@ impl Sqp {
                 .enumerate()
                 .for_each(|(i, r)| r[i] = scale);
         }
-        if let (Some(p), false) = (&self.prev, self.targeting) {
+        if let Some(p) = &self.prev {
             let s: Vec<f64> = self.x.iter().zip(&p.x).map(|(a, b)| a - b).collect();
             // Multipliers for the update: least squares at the new point on
             // the active constraints (the QP's are distorted whenever the
@@ -172,7 +176,7 @@ impl Sqp {
             let gl_new = grad_lagrangian(&g, &sens.jac, &lam_kkt);
             let gl_old = grad_lagrangian(&p.g, &p.jac, &lam_kkt);
             let y: Vec<f64> = gl_new.iter().zip(&gl_old).map(|(a, b)| a - b).collect();
-            if k == 1 && !self.fd_hessian {
+            if k == 1 && !self.fd_hessian && !self.targeting {
                 // Shanno–Phua: rescale the initial matrix to the observed curvature.
                 let (sy, yy) = (dot(&s, &y), dot(&y, &y));
                 if sy > 0.0 {
@@ -203,7 +207,6 @@ impl Sqp {
         let settings = &self.settings;
         let (sens, g) = (&loc.sens, &loc.g);
         let (xh, e) = (&self.x, &self.e);
-        let targeting = self.targeting;
         let viol = st.sc.violation(&e.c);
         // The penalty may fall again (by PENALTY_DECAY per iteration, never
         // below what the QP's multipliers ask for, in the spirit of Powell's
@@ -239,11 +242,7 @@ impl Sqp {
                 .iter()
                 .filter(|l| l.abs() < 0.5 * rho)
                 .fold(0.0f64, |a, l| a.max(l.abs()));
-            let model = if targeting {
-                0.0
-            } else {
-                dot(g, &d) + 0.5 * dot(&d, &mat_vec(&self.b, &d))
-            };
+            let model = dot(g, &d) + 0.5 * dot(&d, &mat_vec(&self.b, &d));
             // The multipliers price the constraints for the merit penalty. The
             // QP's are used when its step lies inside the trust region; when
             // the radius binds they price the radius too and can be far too
@@ -274,7 +273,7 @@ impl Sqp {
             // The merit counts violations beyond MERIT_SLACK of their
             // tolerance when that still predicts a gain (a step that only
             // restores feasibility inside the slack is judged without it).
-            let slack = if targeting { 0.0 } else { MERIT_SLACK };
+            let slack = MERIT_SLACK;
             let pred_at = |s: f64| {
                 let (now, then) = (
                     st.sc.violation_l1_beyond(&e.c, s),
@@ -294,7 +293,7 @@ impl Sqp {
                     )
                 } else if opt <= settings.optimality_tolerance {
                     (Status::Converged, "KKT conditions met")
-                } else if acceptable && !targeting {
+                } else if acceptable {
                     (
                         Status::Converged,
                         "constraints met, optimality within ten tolerances and no further gain predicted",
@@ -387,7 +386,7 @@ impl Solver for Sqp {
             return Progress::stop(Status::Converged, "KKT conditions met", k);
         }
         let acceptable = viol <= 1.0 && opt <= 10.0 * tol;
-        if !self.targeting && (self.e.f - self.f_prev).abs() < 1e-7 * self.e.f.abs().max(1.0) {
+        if (self.e.f - self.f_prev).abs() < 1e-7 * self.e.f.abs().max(1.0) {
             st.stalled_once_more();
         } else {
             st.moving();

@@ -201,8 +201,9 @@ pub struct SolveRecord {
     pub objective_name: Option<String>,
     /// What the objective asks.
     pub sense: Sense,
-    /// The objective at the reported point, in its own sense (null when
-    /// targeting or not known).
+    /// The objective at the reported point, in its own sense (targeting:
+    /// the scaled change ½‖Δu‖², Δu the variables' changes in units of
+    /// their `typical`; null when not known).
     pub objective: Option<f64>,
     /// Iterations taken.
     pub iterations: usize,
@@ -269,9 +270,7 @@ impl SolveRecord {
                 Some(o) if o.maximize => Sense::Maximize,
                 Some(_) => Sense::Minimize,
             },
-            objective: nlp
-                .objective()
-                .and_then(|_| sol.objective.is_finite().then_some(sol.objective)),
+            objective: sol.objective.is_finite().then_some(sol.objective),
             iterations: sol.iterations,
             simulations: sol.evaluations,
             max_constraint_violation: sol.max_violation,

@@ -78,6 +78,11 @@ pub fn result_table(r: &SolveRecord) -> String {
             "\nobjective: {sense} {name} = {}\n",
             table_number(r.objective.unwrap_or(f64::NAN))
         );
+    } else if let Some(change) = r.objective {
+        s += &format!(
+            "\nobjective: targeting, the scaled change ½‖Δu‖² = {} (Δu in typicals)\n",
+            table_number(change)
+        );
     }
     if let Some(e) = &r.run_error {
         s += &format!("\nthe reported point could not be flown again: {e}\n");
