@@ -1,10 +1,11 @@
 //! From `[optimize]` to a [`SimNlp`]: the settings, the variables (problem
 //! paths with bounds and typical sizes), the objective and the constraints,
-//! each checked against the problem file with errors that name the key.
+//! each checked against the problem file with errors that name the key; a
+//! path limit with several humps split into one row per hump.
 
 use super::SimNlp;
 use super::cache::{Prebuilt, ReuseCache};
-use super::outputs::{At, ConForm, Output};
+use super::outputs::{At, ConForm, Output, Window, hump_dips};
 use super::paths::Slot;
 use super::spec::{ConstraintFile, Extreme, ObjectiveFile, OptimizeFile, Sense, VariableFile};
 use crate::optim::{ConInfo, ConKind, ObjInfo, Settings, VarInfo};
@@ -91,7 +92,79 @@ impl SimNlp {
             reuse: ReuseCache::default(),
         };
         nlp.prebuilt = Prebuilt::of(&nlp);
+        nlp.split_humps();
         Ok(nlp)
+    }
+
+    /// A limit along a path with several humps (the two q peaks around a
+    /// throttle bucket) becomes one row per hump: the maximum of all of
+    /// them has a kink where two trade places, on which SQP and PGM
+    /// oscillate, while each hump's own maximum is smooth. The humps are
+    /// those of the start's flight, each in the window of flight time
+    /// between the dips that separate it from the next (a dip counts when
+    /// it is below both humps by ten tolerances and 2 % of the limit), at
+    /// most four; a hump that only appears later is caught by the maximum
+    /// of its window.
+    fn split_humps(&mut self) {
+        let splittable = |(o, form): &(Output, ConForm)| {
+            matches!(o.at, At::Path(_, _, w) if w == Window::ALL) && !matches!(form, ConForm::Eq(_))
+        };
+        if !self.cons.iter().any(splittable) {
+            return;
+        }
+        let x0: Vec<f64> = self
+            .vars
+            .iter()
+            .map(|v| v.initial.clamp(v.lower, v.upper))
+            .collect();
+        let Ok(run) = self.run_at(&x0, true) else {
+            return;
+        };
+        let (mut cons, mut info) = (Vec::new(), Vec::new());
+        for (row, ci) in self.cons.drain(..).zip(self.con_info.drain(..)) {
+            let pts = splittable(&row).then(|| row.0.samples(&run)).flatten();
+            let At::Path(phase, max, _) = row.0.at.clone() else {
+                cons.push(row);
+                info.push(ci);
+                continue;
+            };
+            let prominence = (10.0 * ci.scale).max(0.02 * row.1.bound().abs());
+            let dips = pts.map_or_else(Vec::new, |pts| hump_dips(&pts, max, prominence));
+            if dips.is_empty() {
+                cons.push(row);
+                info.push(ci);
+                continue;
+            }
+            let k = dips.len() + 1;
+            let bounds: Vec<f64> = std::iter::once(f64::NEG_INFINITY)
+                .chain(dips)
+                .chain(std::iter::once(f64::INFINITY))
+                .collect();
+            for (j, b) in bounds.windows(2).enumerate() {
+                let window = Window {
+                    after_s: b[0],
+                    before_s: b[1],
+                };
+                let span = match (b[0].is_finite(), b[1].is_finite()) {
+                    (false, _) => format!("t < {:.1} s", b[1]),
+                    (_, false) => format!("t ≥ {:.1} s", b[0]),
+                    _ => format!("{:.1} s ≤ t < {:.1} s", b[0], b[1]),
+                };
+                cons.push((
+                    Output {
+                        var: row.0.var,
+                        at: At::Path(phase.clone(), max, window),
+                    },
+                    row.1.clone(),
+                ));
+                info.push(ConInfo {
+                    name: format!("{} (hump {} of {k}: {span})", ci.name, j + 1),
+                    ..ci.clone()
+                });
+            }
+        }
+        self.cons = cons;
+        self.con_info = info;
     }
 }
 
@@ -311,7 +384,7 @@ fn objective(
             let phase = (over != "flight").then(|| over.clone());
             let word = if e == Extreme::Max { "max" } else { "min" };
             (
-                At::Path(phase, e == Extreme::Max),
+                At::Path(phase, e == Extreme::Max, Window::ALL),
                 format!("{} {word} over {over}", var.key()),
             )
         }
@@ -384,7 +457,7 @@ fn constraint(
         let at = match (&c.over, &c.phase) {
             (Some(o), _) => {
                 let phase = if o == "flight" { None } else { Some(o.clone()) };
-                At::Path(phase, !matches!(form, ConForm::Min(_)))
+                At::Path(phase, !matches!(form, ConForm::Min(_)), Window::ALL)
             }
             (None, Some(ph)) => At::PhaseEnd(ph.clone()),
             (None, None) => At::Final,

@@ -1,6 +1,7 @@
 //! The outputs an objective or a constraint reads from a run: a state
 //! variable at a phase end or at the end of the flight, or its extreme
-//! along a phase or the whole flight (a path constraint); and the form of a
+//! along a phase or the whole flight (a path constraint), or along one
+//! window in time of it (a hump of a path with several); and the form of a
 //! constraint (`c = value − target`, `c = bound − value ≤ 0`, ...).
 
 use crate::optim::EvalError;
@@ -12,8 +13,29 @@ use crate::state::Var;
 pub(crate) enum At {
     Final,
     PhaseEnd(String),
-    /// Extreme over a phase (None = whole flight); true = maximum.
-    Path(Option<String>, bool),
+    /// Extreme over a phase (None = whole flight); true = maximum; within
+    /// the window of flight time.
+    Path(Option<String>, bool, Window),
+}
+
+/// A span of flight time, `after_s ≤ t < before_s` (unbounded: the whole
+/// path).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Window {
+    pub after_s: f64,
+    pub before_s: f64,
+}
+
+impl Window {
+    /// The whole path.
+    pub const ALL: Window = Window {
+        after_s: f64::NEG_INFINITY,
+        before_s: f64::INFINITY,
+    };
+
+    fn holds(&self, t: f64) -> bool {
+        t >= self.after_s && t < self.before_s
+    }
 }
 
 /// A state variable read somewhere in a run.
@@ -81,7 +103,7 @@ impl Output {
                 })?;
                 Ok(s.values[idx] * scale)
             }
-            At::Path(ph, max) => {
+            At::Path(ph, max, window) => {
                 let phase_index = match ph {
                     None => None,
                     Some(name) => Some(
@@ -96,11 +118,108 @@ impl Output {
                     .iter()
                     .filter(|p| phase_index.is_none_or(|i| p.phase == i))
                     .map(|p| (p.values[Var::Time.index()], p.values[idx] * scale))
+                    .filter(|(t, _)| window.holds(*t))
                     .collect();
                 Ok(path_extreme(&pts, *max))
             }
         }
     }
+
+    /// The samples `(t, v)` of a path output in a run (v in the key's
+    /// unit), for finding its humps; None for other outputs.
+    pub fn samples(&self, run: &Run) -> Option<Vec<(f64, f64)>> {
+        let At::Path(ph, _, _) = &self.at else {
+            return None;
+        };
+        let phase_index = match ph {
+            None => None,
+            Some(name) => Some(run.phases.iter().position(|p| &p.name == name)?),
+        };
+        let (idx, scale) = (self.var.index(), self.var.display_scale());
+        Some(
+            run.trajectory
+                .iter()
+                .filter(|p| phase_index.is_none_or(|i| p.phase == i))
+                .map(|p| (p.values[Var::Time.index()], p.values[idx] * scale))
+                .collect(),
+        )
+    }
+}
+
+/// At most this many humps of one path constraint become rows.
+pub(crate) const MAX_HUMPS: usize = 4;
+
+/// The humps of a sampled path `(t, v)` toward its maxima (`max`) or
+/// minima: the times of the dips that separate them, each dip lower than
+/// both humps beside it by at least `prominence`. Lesser wiggles belong to
+/// the larger hump beside them, and at most [`MAX_HUMPS`] humps are kept
+/// (the least prominent merged first).
+pub(crate) fn hump_dips(pts: &[(f64, f64)], max: bool, prominence: f64) -> Vec<f64> {
+    let sign = if max { 1.0 } else { -1.0 };
+    let w: Vec<f64> = pts.iter().map(|p| sign * p.1).collect();
+    let n = w.len();
+    if n < 3 || w.iter().any(|v| !v.is_finite()) {
+        return Vec::new();
+    }
+    // Turning points, alternating: peaks[k] < dips[k] < peaks[k + 1] (an
+    // end counts as a peak when the path falls away from it).
+    let mut peaks: Vec<usize> = Vec::new();
+    let mut dips: Vec<usize> = Vec::new();
+    let mut dir = 0.0;
+    for i in 1..n {
+        let d = w[i] - w[i - 1];
+        if d == 0.0 {
+            continue;
+        }
+        let d = d.signum();
+        if dir == 0.0 {
+            if d < 0.0 {
+                peaks.push(0);
+            }
+        } else if d != dir {
+            if dir > 0.0 {
+                peaks.push(i - 1);
+            } else {
+                dips.push(i - 1);
+            }
+        }
+        dir = d;
+    }
+    if dir > 0.0 {
+        peaks.push(n - 1);
+    }
+    // Merge across the dip of least prominence while one is too shallow,
+    // or while there are too many humps.
+    loop {
+        let Some((k, prom)) = dips
+            .iter()
+            .enumerate()
+            .map(|(k, &d)| (k, w[peaks[k]].min(w[peaks[k + 1]]) - w[d]))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+        else {
+            break;
+        };
+        if prom >= prominence && peaks.len() <= MAX_HUMPS {
+            break;
+        }
+        // The lower hump joins the higher one; the deeper of its two dips
+        // stays between the survivors.
+        let drop = if w[peaks[k]] < w[peaks[k + 1]] {
+            k
+        } else {
+            k + 1
+        };
+        peaks.remove(drop);
+        let d = dips.remove(k);
+        let side = if drop == k { k.checked_sub(1) } else { Some(k) };
+        if let Some(j) = side
+            && j < dips.len()
+            && w[d] < w[dips[j]]
+        {
+            dips[j] = d;
+        }
+    }
+    dips.iter().map(|&d| pts[d].0).collect()
 }
 
 /// The largest (or smallest) value of sampled points `(t, v)` on the
@@ -181,7 +300,51 @@ fn path_extreme(pts: &[(f64, f64)], max: bool) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::path_extreme;
+    use super::{MAX_HUMPS, hump_dips, path_extreme};
+
+    fn sampled(f: impl Fn(f64) -> f64, t_end: f64) -> Vec<(f64, f64)> {
+        (0..=(10.0 * t_end) as usize)
+            .map(|k| k as f64 * 0.1)
+            .map(|t| (t, f(t)))
+            .collect()
+    }
+
+    #[test]
+    fn humps_are_split_at_their_dips_and_wiggles_stay_in_their_hump() {
+        // Two humps (peaks 10 at t = 2 and 8 at t = 7, dip near t = 5) and
+        // a wiggle of 0.05 on the first one's flank.
+        let f = |t: f64| {
+            10.0 * (-(t - 2.0) * (t - 2.0)).exp()
+                + 8.0 * (-(t - 7.0) * (t - 7.0)).exp()
+                + 0.05 * (9.0 * t).sin() * (-(t - 1.0) * (t - 1.0) * 4.0).exp()
+        };
+        let pts = sampled(f, 10.0);
+        let dips = hump_dips(&pts, true, 0.5);
+        assert_eq!(dips.len(), 1, "{dips:?}");
+        assert!((dips[0] - 4.8).abs() < 0.3, "{dips:?}");
+        // A prominence above the lower hump's: one hump.
+        assert!(hump_dips(&pts, true, 9.0).is_empty());
+        // Toward minima: the mirrored path has the same dip.
+        let neg: Vec<(f64, f64)> = pts.iter().map(|&(t, v)| (t, -v)).collect();
+        assert_eq!(hump_dips(&neg, false, 0.5), dips);
+        // Monotonic: one hump at the end.
+        assert!(hump_dips(&sampled(|t| t * t, 5.0), true, 0.1).is_empty());
+    }
+
+    #[test]
+    fn at_most_four_humps_keep_the_deepest_dips() {
+        // Six humps of height 1 (at odd multiples of π) over dips at 2πk
+        // whose depth grows with t: the two shallowest dips (2π, 4π) are
+        // merged away.
+        let pi = std::f64::consts::PI;
+        let f = |t: f64| 1.0 - (0.2 + 0.02 * t) * (0.5 + 0.5 * t.cos());
+        let pts = sampled(f, 12.0 * pi);
+        let all = hump_dips(&pts, true, 0.01);
+        assert_eq!(all.len(), MAX_HUMPS - 1, "{all:?}");
+        for (d, k) in all.iter().zip([3.0, 4.0, 5.0]) {
+            assert!((d - 2.0 * pi * k).abs() < 0.1, "{all:?}");
+        }
+    }
 
     #[test]
     fn path_extremes_are_refined_between_samples() {
