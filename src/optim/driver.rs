@@ -6,7 +6,7 @@
 
 use super::fd::{self, Sensitivities};
 use super::nlp::{Eval, Scaled};
-use super::{Iteration, Nlp, Settings, Solution, Status};
+use super::{Iteration, Nlp, Reported, Settings, Solution, Status};
 
 /// What an iteration ended with.
 pub(crate) enum Progress {
@@ -26,6 +26,12 @@ impl Progress {
 pub(crate) trait Solver {
     /// Iteration `k` from the method's current point.
     fn iterate(&mut self, st: &mut State, k: usize) -> Progress;
+    /// The current point's evaluation and the step that led to it (logged
+    /// when the iteration limit ends the solve before the next iteration
+    /// would log it).
+    fn current(&self) -> Option<(&Eval, f64)> {
+        None
+    }
 }
 
 /// Iterations in a row without a change of the objective beyond its
@@ -43,6 +49,12 @@ pub(crate) struct State<'a> {
     observer: &'a mut dyn FnMut(&Iteration),
     /// Iterations in a row the method judged the objective unchanged.
     stall: usize,
+    /// The iteration whose logged point is the best, if it was logged;
+    /// else the iteration during which the best was flown as a trial.
+    best_logged: Option<usize>,
+    best_trial_in: usize,
+    /// The evaluation last logged.
+    last_logged: Option<Eval>,
 }
 
 /// Runs `solver` from the driver's start until it stops or the iteration
@@ -60,6 +72,13 @@ pub(crate) fn drive<S: Solver>(
         }
     }
     let k = settings.max_iterations;
+    // The point the last iteration moved to has not been logged yet.
+    if let Some((e, step)) = solver.current()
+        && st.last_logged.as_ref() != Some(e)
+    {
+        let e = e.clone();
+        st.log(k, &e, f64::NAN, step);
+    }
     st.finish(Status::MaxIterations, "iteration limit reached", k)
 }
 
@@ -87,6 +106,7 @@ impl<'a> State<'a> {
             iterations: 0,
             evaluations: 1,
             history: Vec::new(),
+            reported: Reported::LastIterate(0),
         })?;
         let mut sc = Scaled::new(nlp, e0.f);
         let xh: Vec<f64> = x0.iter().zip(&sc.typ).map(|(x, t)| x / t).collect();
@@ -108,6 +128,9 @@ impl<'a> State<'a> {
             best: (xh.clone(), e.clone()),
             observer,
             stall: 0,
+            best_logged: None,
+            best_trial_in: 0,
+            last_logged: None,
         };
         Ok((st, (xh, e)))
     }
@@ -135,6 +158,8 @@ impl<'a> State<'a> {
         let vb = self.sc.violation(&self.best.1.c).max(1.0);
         if v < vb || (v == vb && e.f < self.best.1.f) {
             self.best = (xh.to_vec(), e.clone());
+            self.best_logged = None;
+            self.best_trial_in = self.history.len().saturating_sub(1);
         }
     }
 
@@ -190,6 +215,10 @@ impl<'a> State<'a> {
         };
         (self.observer)(&it);
         self.history.push(it);
+        if *e == self.best.1 {
+            self.best_logged = Some(iteration);
+        }
+        self.last_logged = Some(e.clone());
     }
 
     /// Counts an iteration whose objective change the method judged
@@ -211,7 +240,14 @@ impl<'a> State<'a> {
     /// The solution: the best point found, and how the solve ended.
     fn finish(self, status: Status, message: impl Into<String>, iterations: usize) -> Solution {
         let (xh, e) = &self.best;
+        let last = self.history.last().map_or(0, |it| it.iteration);
+        let reported = match self.best_logged {
+            Some(k) if k == last => Reported::LastIterate(k),
+            Some(k) => Reported::Iterate(k),
+            None => Reported::Trial(self.best_trial_in),
+        };
         Solution {
+            reported,
             status,
             message: message.into(),
             x: self.sc.unscale(xh),
@@ -222,5 +258,124 @@ impl<'a> State<'a> {
             evaluations: self.evaluations,
             history: self.history,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optim::{ConInfo, ConKind, EvalError, ObjInfo, VarInfo};
+
+    /// min x² s.t. x ≥ 1 (as 1 − x ≤ 0, tolerance 0.01).
+    struct Parabola {
+        vars: Vec<VarInfo>,
+        cons: Vec<ConInfo>,
+        obj: ObjInfo,
+    }
+
+    impl Parabola {
+        fn new() -> Self {
+            Parabola {
+                vars: vec![VarInfo {
+                    name: "x".into(),
+                    initial: 3.0,
+                    lower: f64::NEG_INFINITY,
+                    upper: f64::INFINITY,
+                    typical: 1.0,
+                }],
+                cons: vec![ConInfo {
+                    name: "x >= 1".into(),
+                    kind: ConKind::Ineq,
+                    scale: 0.01,
+                }],
+                obj: ObjInfo {
+                    name: "x²".into(),
+                    maximize: false,
+                    scale: Some(1.0),
+                },
+            }
+        }
+    }
+
+    impl Nlp for Parabola {
+        fn variables(&self) -> &[VarInfo] {
+            &self.vars
+        }
+        fn constraints(&self) -> &[ConInfo] {
+            &self.cons
+        }
+        fn objective(&self) -> Option<&ObjInfo> {
+            Some(&self.obj)
+        }
+        fn eval(&self, x: &[f64]) -> Result<Eval, EvalError> {
+            Ok(Eval {
+                f: x[0] * x[0],
+                c: vec![1.0 - x[0]],
+            })
+        }
+    }
+
+    /// Walks a script of points: at each iteration it logs its point,
+    /// flies the trials, then moves to the next point of the script.
+    struct Script {
+        at: (Vec<f64>, Eval),
+        steps: Vec<(Vec<f64>, Vec<f64>)>,
+    }
+
+    impl Solver for Script {
+        fn iterate(&mut self, st: &mut State, k: usize) -> Progress {
+            st.log(k, &self.at.1.clone(), 0.0, 0.0);
+            if k >= self.steps.len() {
+                return Progress::stop(Status::Converged, "script done", k);
+            }
+            let (trials, next) = self.steps[k].clone();
+            if !trials.is_empty() {
+                st.trial(&trials);
+            }
+            let e = st.trial(&next).unwrap();
+            self.at = (next, e);
+            Progress::Continue
+        }
+        fn current(&self) -> Option<(&Eval, f64)> {
+            Some((&self.at.1, 0.0))
+        }
+    }
+
+    fn run(steps: Vec<(Vec<f64>, Vec<f64>)>, max_iterations: usize) -> Solution {
+        let nlp = Parabola::new();
+        let mut quiet = |_: &Iteration| {};
+        let (st, start) = State::start(&nlp, &mut quiet).unwrap();
+        let settings = Settings {
+            max_iterations,
+            ..Settings::default()
+        };
+        drive(st, |_, x, e| Script { at: (x, e), steps }, start, &settings)
+    }
+
+    #[test]
+    fn the_reported_point_says_which_point_it_is() {
+        // 3 → 1 (feasible, f = 1) → 0.5 (violated): iteration 1's point.
+        let sol = run(vec![(vec![], vec![1.0]), (vec![], vec![0.5])], 10);
+        assert_eq!(sol.reported, Reported::Iterate(1));
+        assert_eq!(sol.x, vec![1.0]);
+        // 3 → 2 → 1.5: the last.
+        let sol = run(vec![(vec![], vec![2.0]), (vec![], vec![1.5])], 10);
+        assert_eq!(sol.reported, Reported::LastIterate(2));
+        // A trial of iteration 0 (x = 1.0) beats the points taken: a trial.
+        let sol = run(vec![(vec![1.0], vec![2.0]), (vec![], vec![1.5])], 10);
+        assert_eq!(sol.reported, Reported::Trial(0));
+        assert_eq!(sol.x, vec![1.0]);
+    }
+
+    #[test]
+    fn the_iteration_limit_logs_the_point_it_stopped_at() {
+        let sol = run(vec![(vec![], vec![2.0]), (vec![], vec![1.5])], 2);
+        assert_eq!(sol.status, Status::MaxIterations);
+        // Iterations 0 and 1 logged by the method, 2 by the driver.
+        assert_eq!(sol.history.len(), 3, "{:?}", sol.history);
+        let last = &sol.history[2];
+        assert_eq!((last.iteration, last.objective), (2, 2.25));
+        assert!(last.optimality.is_nan());
+        assert_eq!(sol.reported, Reported::LastIterate(2));
     }
 }

@@ -73,7 +73,8 @@ impl Default for Settings {
 }
 
 impl Settings {
-    pub(crate) fn step(&self) -> f64 {
+    /// The scaled finite-difference step: `fd_step`, or the kind's default.
+    pub fn step(&self) -> f64 {
         self.fd_step.unwrap_or(match self.fd {
             FdKind::Forward => 1e-6,
             FdKind::Central => 1e-4,
@@ -144,6 +145,38 @@ pub struct Iteration {
     pub evaluations: usize,
 }
 
+/// Which point a solve reports: the best it flew (least violation beyond
+/// the tolerances, then the lowest objective), which is usually the last
+/// iterate but need not be.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reported {
+    /// The last iterate (this iteration's point).
+    LastIterate(usize),
+    /// An earlier iterate, better than every point after it.
+    Iterate(usize),
+    /// A trial point flown during this iteration and not taken as the next
+    /// iterate (a step the method refused, or one cut short).
+    Trial(usize),
+}
+
+impl Reported {
+    /// `last_iterate`, `iterate` or `trial`.
+    pub fn kind(self) -> &'static str {
+        match self {
+            Reported::LastIterate(_) => "last_iterate",
+            Reported::Iterate(_) => "iterate",
+            Reported::Trial(_) => "trial",
+        }
+    }
+
+    /// The iteration it belongs to.
+    pub fn iteration(self) -> usize {
+        match self {
+            Reported::LastIterate(k) | Reported::Iterate(k) | Reported::Trial(k) => k,
+        }
+    }
+}
+
 /// Result of a solve: the best point found and how the solve ended.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Solution {
@@ -166,6 +199,58 @@ pub struct Solution {
     pub evaluations: usize,
     /// One record per iteration.
     pub history: Vec<Iteration>,
+    /// Which point `x` is.
+    pub reported: Reported,
+}
+
+/// The values and first derivatives of an NLP at a point, in its own
+/// (unscaled) variables; `f` and `grad` in the minimization form of
+/// [`Nlp::eval`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Derivatives {
+    /// The objective.
+    pub f: f64,
+    /// The constraints.
+    pub c: Vec<f64>,
+    /// ∂f/∂x.
+    pub grad: Vec<f64>,
+    /// ∂c/∂x, one row per constraint.
+    pub jac: Vec<Vec<f64>>,
+    /// Evaluations used, the point's own included.
+    pub evaluations: usize,
+}
+
+/// [`Derivatives`] at `x` by the finite differences the solvers take: the
+/// kind and step of `settings`, in units of each variable's `typical`, the
+/// columns in parallel, each perturbation flown near `x`
+/// ([`Nlp::eval_near`]).
+pub fn derivatives(
+    nlp: &dyn Nlp,
+    x: &[f64],
+    settings: &Settings,
+) -> Result<Derivatives, EvalError> {
+    let e = nlp.eval(x)?;
+    let sc = nlp::Scaled::new(nlp, e.f);
+    let xh: Vec<f64> = x.iter().zip(&sc.typ).map(|(x, t)| x / t).collect();
+    let es = sc.scaled(&xh, e.clone())?;
+    let sens = fd::sensitivities(&sc, &xh, &es, settings.fd, settings.step())?;
+    Ok(Derivatives {
+        grad: sens
+            .grad
+            .iter()
+            .zip(&sc.typ)
+            .map(|(g, t)| g * sc.fs / t)
+            .collect(),
+        jac: sens
+            .jac
+            .iter()
+            .zip(&sc.cs)
+            .map(|(row, s)| row.iter().zip(&sc.typ).map(|(d, t)| d * s / t).collect())
+            .collect(),
+        f: e.f,
+        c: e.c,
+        evaluations: 1 + sens.evaluations,
+    })
 }
 
 /// Solves with the method in `settings`, reporting each iteration to `observer`.

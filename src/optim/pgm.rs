@@ -90,6 +90,10 @@ impl Pgm {
 }
 
 impl Solver for Pgm {
+    fn current(&self) -> Option<(&Eval, f64)> {
+        Some((&self.e, self.last_step))
+    }
+
     fn iterate(&mut self, st: &mut State, k: usize) -> Progress {
         let settings = &self.settings;
         // Targeting minimizes the scaled change ½‖x̂ − x̂₀‖² (the driver's

@@ -373,6 +373,10 @@ impl Sqp {
 }
 
 impl Solver for Sqp {
+    fn current(&self) -> Option<(&Eval, f64)> {
+        Some((&self.e, self.last_step))
+    }
+
     fn iterate(&mut self, st: &mut State, k: usize) -> Progress {
         let (loc, held) = match self.derivatives(st, k) {
             Ok(d) => d,

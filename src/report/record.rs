@@ -185,6 +185,43 @@ pub const SUMMARY_KEYS: [Var; 12] = [
     Var::PerigeeAltitude,
 ];
 
+/// Which point a solve reports: `kind` is `last_iterate`, `iterate` (an
+/// earlier iterate, better than every later point) or `trial` (a point
+/// flown during the iteration and not taken as the next iterate).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ReportedPoint {
+    /// `last_iterate`, `iterate` or `trial`.
+    pub kind: String,
+    /// The iteration it belongs to.
+    pub iteration: usize,
+}
+
+impl ReportedPoint {
+    /// In words, for the summary.
+    pub fn describe(&self) -> String {
+        match self.kind.as_str() {
+            "last_iterate" => format!("the last iterate (iteration {})", self.iteration),
+            "iterate" => format!(
+                "iteration {}'s, the best point flown (the later iterates were worse)",
+                self.iteration
+            ),
+            _ => format!(
+                "a trial point of iteration {}, the best point flown (not taken as an iterate)",
+                self.iteration
+            ),
+        }
+    }
+
+    /// Short, for tables: `last`, `it 9`, `trial 9`.
+    pub fn short(&self) -> String {
+        match self.kind.as_str() {
+            "last_iterate" => "last".to_string(),
+            "iterate" => format!("it {}", self.iteration),
+            _ => format!("trial {}", self.iteration),
+        }
+    }
+}
+
 /// The result of one solve.
 ///
 /// The reported point is the best one found (the least violated beyond
@@ -209,6 +246,9 @@ pub struct SolveRecord {
     pub iterations: usize,
     /// Simulations used.
     pub simulations: usize,
+    /// Which point is reported (none for a case never solved).
+    #[serde(default)]
+    pub reported_point: Option<ReportedPoint>,
     /// Largest constraint violation at the reported point, in tolerances.
     #[serde(with = "nullable")]
     pub max_constraint_violation: f64,
@@ -273,6 +313,10 @@ impl SolveRecord {
             objective: sol.objective.is_finite().then_some(sol.objective),
             iterations: sol.iterations,
             simulations: sol.evaluations,
+            reported_point: Some(ReportedPoint {
+                kind: sol.reported.kind().to_string(),
+                iteration: sol.reported.iteration(),
+            }),
             max_constraint_violation: sol.max_violation,
             variables: nlp
                 .variables()
@@ -315,6 +359,7 @@ impl SolveRecord {
             objective: None,
             iterations: 0,
             simulations: 0,
+            reported_point: None,
             max_constraint_violation: f64::NAN,
             variables: Vec::new(),
             constraints: Vec::new(),
@@ -470,6 +515,10 @@ mod tests {
                 objective: Some(7.0),
                 iterations: 4,
                 simulations: 40,
+                reported_point: Some(ReportedPoint {
+                    kind: "iterate".into(),
+                    iteration: 3,
+                }),
                 max_constraint_violation: 0.5,
                 variables: vec![VariableRecord {
                     name: "phase.a.steering.pitch.c1".into(),

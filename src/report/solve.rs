@@ -12,11 +12,17 @@ pub fn iteration_header() -> String {
     )
 }
 
-/// One iteration line.
+/// One iteration line (optimality `-` where it was not measured: the
+/// point the iteration limit stopped at).
 pub fn iteration_line(it: &Iteration) -> String {
+    let optimality = if it.optimality.is_finite() {
+        format!("{:.3e}", it.optimality)
+    } else {
+        "-".to_string()
+    };
     format!(
-        "{:>4} {:>16.6} {:>12.4e} {:>11.3e} {:>10.3e} {:>6}",
-        it.iteration, it.objective, it.max_violation, it.optimality, it.step, it.evaluations
+        "{:>4} {:>16.6} {:>12.4e} {:>11} {:>10.3e} {:>6}",
+        it.iteration, it.objective, it.max_violation, optimality, it.step, it.evaluations
     )
 }
 
@@ -34,9 +40,13 @@ pub fn table_number(x: f64) -> String {
 pub fn result_table(r: &SolveRecord) -> String {
     let mut s = format!("status: {} ({})\n", r.status.name(), r.message);
     s += &format!(
-        "iterations: {}, simulations: {}\n\n",
+        "iterations: {}, simulations: {}\n",
         r.iterations, r.simulations
     );
+    if let Some(p) = &r.reported_point {
+        s += &format!("reported point: {}\n", p.describe());
+    }
+    s += "\n";
     // Names get at least 48 columns, and as many as the longest needs.
     let w = r
         .variables
@@ -93,18 +103,19 @@ pub fn result_table(r: &SolveRecord) -> String {
     s
 }
 
-/// Header of the comparison table.
+/// Header of the comparison table: objective and violation are those of
+/// the reported point (`point`: the last iterate, or which one).
 pub fn compare_header() -> String {
     format!(
-        "{:<6} {:<20} {:>16} {:>12} {:>6} {:>6} {:>10}\n",
-        "method", "status", "objective", "max viol", "iter", "sims", "wall [s]"
+        "{:<6} {:<20} {:>16} {:>12} {:>9} {:>6} {:>6} {:>10}\n",
+        "method", "status", "objective", "max viol", "point", "iter", "sims", "wall [s]"
     )
 }
 
 /// One method's row of the comparison table.
 pub fn compare_row(r: &SolveRecord) -> String {
     format!(
-        "{:<6} {:<20} {:>16.6} {:>12.4e} {:>6} {:>6} {:>10.3}\n",
+        "{:<6} {:<20} {:>16.6} {:>12.4e} {:>9} {:>6} {:>6} {:>10.3}\n",
         r.method,
         r.status.name(),
         r.objective.unwrap_or(if r.sense == Sense::Target {
@@ -113,6 +124,9 @@ pub fn compare_row(r: &SolveRecord) -> String {
             f64::NAN
         }),
         r.max_constraint_violation,
+        r.reported_point
+            .as_ref()
+            .map_or_else(|| "-".to_string(), |p| p.short()),
         r.iterations,
         r.simulations,
         r.wall_time_s
