@@ -190,15 +190,12 @@ pub(crate) fn hump_dips(pts: &[(f64, f64)], max: bool, prominence: f64) -> Vec<f
     }
     // Merge across the dip of least prominence while one is too shallow,
     // or while there are too many humps.
-    loop {
-        let Some((k, prom)) = dips
-            .iter()
-            .enumerate()
-            .map(|(k, &d)| (k, w[peaks[k]].min(w[peaks[k + 1]]) - w[d]))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-        else {
-            break;
-        };
+    while let Some((k, prom)) = dips
+        .iter()
+        .enumerate()
+        .map(|(k, &d)| (k, w[peaks[k]].min(w[peaks[k + 1]]) - w[d]))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+    {
         if prom >= prominence && peaks.len() <= MAX_HUMPS {
             break;
         }
