@@ -1,5 +1,8 @@
-//! Both methods on small analytic programs with known solutions: the solvers
-//! know nothing of rockets and must work on any `Nlp`.
+//! The methods on small analytic programs with known solutions: the solvers
+//! know nothing of rockets and must work on any `Nlp`. The external
+//! backends (SLSQP, COBYLA, and IPOPT in a build with the feature `ipopt`)
+//! are held to SQP's tests where they take derivatives, and COBYLA, which
+//! does not, to what a derivative-free method reaches.
 
 use post_opt::optim::{
     self, ConInfo, ConKind, Eval, EvalError, Method, Nlp, ObjInfo, Settings, Status, VarInfo,
@@ -561,4 +564,376 @@ fn a_variable_on_its_bound_meets_the_kkt_conditions() {
     assert_optimum("bound", &sol, (&[0.0, 1.0], 1.0), (1e-9, 1e-9));
     let last = sol.history.last().map_or(f64::NAN, |h| h.optimality);
     assert!(last < 1e-6, "optimality {last:e}");
+}
+
+/// The gradient methods of this build besides SQP: SLSQP, and IPOPT with
+/// the feature `ipopt`.
+fn gradient_backends() -> Vec<Method> {
+    let mut methods = vec![Method::Slsqp];
+    if cfg!(feature = "ipopt") {
+        methods.push(Method::Ipopt);
+    }
+    methods
+}
+
+/// Every method this build has.
+fn all_methods() -> Vec<Method> {
+    Method::ALL
+        .into_iter()
+        .filter(|m| m.unavailable().is_none())
+        .collect()
+}
+
+/// COBYLA's settings: one evaluation is one of its iterations.
+fn cobyla() -> Settings {
+    Settings {
+        max_iterations: 5000,
+        ..settings(Method::Cobyla)
+    }
+}
+
+#[test]
+fn backends_solve_hock_schittkowski_71() {
+    // Forward differences, as SQP: the objective to 1e-6, x to 1e-4
+    // (measured: SLSQP 5 iterations / 25 simulations, f off by 6e-8; IPOPT
+    // 8 / 45, f off by 1e-8).
+    for m in gradient_backends() {
+        let sol = optim::solve(&hs071(), &settings(m), &mut |_| {});
+        let name = format!("HS71 {}", m.name());
+        assert_optimum(&name, &sol, (&HS71_X, HS71_F), (1e-4, 1e-6));
+        assert!(
+            sol.iterations <= 20,
+            "{name}: {} iterations",
+            sol.iterations
+        );
+    }
+    // Central differences and a 1e-6 optimality tolerance, as SQP's tight
+    // case, with a looser objective (SQP's QP is exact on the bound x0 = 1;
+    // SLSQP's stop within the sphere's band and IPOPT's barrier leave
+    // up to 1e-8).
+    for m in gradient_backends() {
+        let tight = Settings {
+            optimality_tolerance: 1e-6,
+            fd: optim::FdKind::Central,
+            ..settings(m)
+        };
+        let sol = optim::solve(&hs071(), &tight, &mut |_| {});
+        let name = format!("HS71 central {}", m.name());
+        assert_optimum(&name, &sol, (&HS71_X, HS71_F), (1e-5, 1e-7));
+    }
+}
+
+#[test]
+fn backends_solve_hock_schittkowski_35() {
+    // SQP's tolerances for SLSQP; IPOPT stops at optimality 1e-5 a little
+    // inside the active inequality (measured f off by 8e-9, x by 2e-6).
+    let x_star = [4.0 / 3.0, 7.0 / 9.0, 4.0 / 9.0];
+    for m in gradient_backends() {
+        let sol = optim::solve(&hs035(), &settings(m), &mut |_| {});
+        let tol = if m == Method::Ipopt {
+            (1e-5, 1e-7)
+        } else {
+            (1e-6, 1e-9)
+        };
+        assert_optimum(
+            &format!("HS35 {}", m.name()),
+            &sol,
+            (&x_star, 1.0 / 9.0),
+            tol,
+        );
+    }
+}
+
+#[test]
+fn backends_solve_rosenbrock_in_the_unit_disk() {
+    // x to 3e-6: SLSQP stops 0.7 tolerances outside the disk, which moves
+    // x by 2.3e-6 along the valley (the objective is then below f*).
+    let x_star = [0.786_415_154_168, 0.617_698_312_523];
+    for m in gradient_backends() {
+        let sol = optim::solve(&rosenbrock_in_disk(), &settings(m), &mut |_| {});
+        assert_optimum(
+            &format!("Rosenbrock {}", m.name()),
+            &sol,
+            (&x_star, 0.045_674_808_720),
+            (3e-6, 1e-6),
+        );
+    }
+}
+
+#[test]
+fn backends_find_the_kkt_point_with_two_active_inequalities() {
+    for m in gradient_backends() {
+        let sol = optim::solve(&two_active_inequalities(), &settings(m), &mut |_| {});
+        assert_optimum(
+            &format!("two active {}", m.name()),
+            &sol,
+            (&[1.0, 1.0], 1.0),
+            (1e-5, 1e-5),
+        );
+    }
+}
+
+#[test]
+fn backends_step_out_of_an_inconsistent_linearization() {
+    for m in gradient_backends() {
+        let sol = optim::solve(
+            &inconsistent_first_linearization(),
+            &settings(m),
+            &mut |_| {},
+        );
+        assert_optimum(
+            &format!("elastic {}", m.name()),
+            &sol,
+            (&[1.5, 0.5], 2.75),
+            (1e-6, 1e-6),
+        );
+    }
+}
+
+#[test]
+fn backends_follow_a_curved_constraint_with_a_tight_tolerance() {
+    for m in gradient_backends() {
+        let sol = optim::solve(&far_around_a_tight_circle(), &settings(m), &mut |_| {});
+        assert_eq!(sol.status, Status::Converged, "{m:?}: {}", sol.message);
+        assert!(sol.max_violation <= 1.0, "{m:?}");
+        assert!(
+            (sol.x[0] - 1.0).abs() < 1e-6 && sol.x[1].abs() < 1e-4,
+            "{m:?}: {:?}",
+            sol.x
+        );
+        assert!(sol.iterations < 100, "{m:?}: {} iterations", sol.iterations);
+    }
+}
+
+#[test]
+fn backends_step_over_a_jump_that_spoils_a_forward_difference() {
+    for m in gradient_backends() {
+        let sol = optim::solve(&jump_beside_the_optimum(), &settings(m), &mut |_| {});
+        assert_eq!(sol.status, Status::Converged, "{m:?}: {}", sol.message);
+        assert!(
+            (sol.objective - 0.5).abs() < 1.5e-6,
+            "{m:?}: {}",
+            sol.objective
+        );
+        assert!(
+            (sol.x[0] - 0.5).abs() < 1e-4 && (sol.x[1] - 0.5).abs() < 1e-4,
+            "{m:?}: {:?}",
+            sol.x
+        );
+    }
+}
+
+#[test]
+fn backends_maximize_within_bounds() {
+    // max −(x0 − 3)² − (x1 + 1)² with x0 ≤ 2: optimum (2, −1), objective −1.
+    let mut nlp = Analytic {
+        vars: vec![var("x0", 0.0), var("x1", 0.0)],
+        cons: vec![],
+        obj: Some(ObjInfo {
+            name: "g".into(),
+            maximize: true,
+            scale: Some(1.0),
+        }),
+        f: |x| ((x[0] - 3.0).powi(2) + (x[1] + 1.0).powi(2), vec![]),
+    };
+    nlp.vars[0].upper = 2.0;
+    for m in gradient_backends() {
+        let sol = optim::solve(&nlp, &settings(m), &mut |_| {});
+        assert_eq!(sol.status, Status::Converged, "{m:?}: {}", sol.message);
+        assert!(
+            (sol.x[0] - 2.0).abs() < 1e-6 && (sol.x[1] + 1.0).abs() < 1e-4,
+            "{m:?}: {:?}",
+            sol.x
+        );
+        assert!(
+            (sol.objective + 1.0).abs() < 1e-4,
+            "{m:?}: {}",
+            sol.objective
+        );
+    }
+    let sol = optim::solve(&nlp, &cobyla(), &mut |_| {});
+    assert!(
+        (sol.x[0] - 2.0).abs() < 1e-6 && (sol.x[1] + 1.0).abs() < 1e-4,
+        "cobyla: {:?} {}",
+        sol.x,
+        sol.message
+    );
+}
+
+#[test]
+fn backends_target_with_the_minimum_norm_change() {
+    // Linear: x0 + x1 + x2 = 3, x0 − x1 = 0 from the origin gives (1, 1, 1);
+    // nonlinear: x0² + x1² = 4, x0 = x1 from (1, 0.5) gives (√2, √2). The
+    // equality bands of SLSQP and COBYLA leave a tenth of the 1e-6
+    // tolerance.
+    let linear = Analytic {
+        vars: vec![var("x0", 0.0), var("x1", 0.0), var("x2", 0.0)],
+        cons: vec![con("sum", ConKind::Eq), con("diff", ConKind::Eq)],
+        obj: None,
+        f: |x| (0.0, vec![x[0] + x[1] + x[2] - 3.0, x[0] - x[1]]),
+    };
+    let circle = Analytic {
+        vars: vec![var("x0", 1.0), var("x1", 0.5)],
+        cons: vec![con("circle", ConKind::Eq), con("diagonal", ConKind::Eq)],
+        obj: None,
+        f: |x| (0.0, vec![x[0] * x[0] + x[1] * x[1] - 4.0, x[0] - x[1]]),
+    };
+    for m in gradient_backends() {
+        let sol = optim::solve(&linear, &settings(m), &mut |_| {});
+        assert_eq!(sol.status, Status::Converged, "{m:?}: {}", sol.message);
+        for x in &sol.x {
+            assert!((x - 1.0).abs() < 1e-6, "{m:?}: {:?}", sol.x);
+        }
+        let sol = optim::solve(&circle, &settings(m), &mut |_| {});
+        assert_eq!(sol.status, Status::Converged, "{m:?}: {}", sol.message);
+        for x in &sol.x {
+            assert!((x - 2f64.sqrt()).abs() < 1e-6, "{m:?}: {:?}", sol.x);
+        }
+    }
+    let sol = optim::solve(&linear, &cobyla(), &mut |_| {});
+    assert_eq!(sol.status, Status::Converged, "cobyla: {}", sol.message);
+    for x in &sol.x {
+        assert!((x - 1.0).abs() < 1e-5, "cobyla: {:?}", sol.x);
+    }
+}
+
+#[test]
+fn cobyla_reaches_the_analytic_optima_without_derivatives() {
+    // Derivative-free, to its simplex size of 1e-6 (scaled): the objective
+    // to 1e-6 and x to 1e-3 (measured: HS35 85 simulations, x off by
+    // 6e-7; two active inequalities 40; Rosenbrock 776; HS71 140, x off
+    // by 3e-4 along the sphere, where f is flat).
+    let x35 = [4.0 / 3.0, 7.0 / 9.0, 4.0 / 9.0];
+    let cases: [(&str, Analytic, &[f64], f64); 4] = [
+        ("HS35", hs035(), &x35, 1.0 / 9.0),
+        ("two active", two_active_inequalities(), &[1.0, 1.0], 1.0),
+        (
+            "Rosenbrock",
+            rosenbrock_in_disk(),
+            &[0.786_415_154_168, 0.617_698_312_523],
+            0.045_674_808_720,
+        ),
+        ("HS71", hs071(), &HS71_X, HS71_F),
+    ];
+    for (name, nlp, x_star, f_star) in cases {
+        let sol = optim::solve(&nlp, &cobyla(), &mut |_| {});
+        assert_optimum(
+            &format!("{name} cobyla"),
+            &sol,
+            (x_star, f_star),
+            (1e-3, 1e-6),
+        );
+        assert_eq!(sol.iterations, sol.history.len());
+        assert!(sol.evaluations <= sol.iterations + 1, "{name}");
+    }
+}
+
+#[test]
+fn every_method_reports_a_failing_start_as_a_status() {
+    let nlp = Analytic {
+        vars: vec![var("x0", 0.0)],
+        cons: vec![],
+        obj: None,
+        f: |_| (f64::NAN, vec![]),
+    };
+    let nlp = FailsWhere(nlp, |_| true);
+    for m in all_methods() {
+        let sol = optim::solve(&nlp, &settings(m), &mut |_| {});
+        assert_eq!(sol.status, Status::SimulationFailed, "{m:?}");
+        assert!(sol.message.contains("cannot fly"), "{m:?}: {}", sol.message);
+    }
+}
+
+#[test]
+fn backends_step_back_from_points_that_cannot_be_flown() {
+    // min x1² s.t. e^{5(x0 − 1.15)} = 1 from (0.9, 0.5), nothing flown
+    // beyond x0 = 1.18: a full step can land there, and each solver must
+    // back off from it (and never panic).
+    let nlp = FailsWhere(
+        Analytic {
+            vars: vec![var("x0", 0.9), var("x1", 0.5)],
+            cons: vec![con("exp", ConKind::Eq)],
+            obj: minimize("f"),
+            f: |x| (x[1] * x[1], vec![(5.0 * (x[0] - 1.15)).exp() - 1.0]),
+        },
+        |x| x[0] > 1.18,
+    );
+    for m in gradient_backends() {
+        let sol = optim::solve(&nlp, &settings(m), &mut |_| {});
+        assert_eq!(sol.status, Status::Converged, "{m:?}: {}", sol.message);
+        assert!((sol.x[0] - 1.15).abs() < 1e-6, "{m:?}: {:?}", sol.x);
+        assert!(sol.x[1].abs() < 1e-2, "{m:?}: {:?}", sol.x);
+    }
+    let sol = optim::solve(&nlp, &cobyla(), &mut |_| {});
+    assert!(sol.max_violation <= 1.0, "cobyla: {}", sol.message);
+    assert!((sol.x[0] - 1.15).abs() < 1e-5, "cobyla: {:?}", sol.x);
+}
+
+/// A history as bits (NaN, an optimality not measured, equals itself).
+fn bits(history: &[optim::Iteration]) -> Vec<[u64; 6]> {
+    history
+        .iter()
+        .map(|h| {
+            [
+                h.iteration as u64,
+                h.objective.to_bits(),
+                h.max_violation.to_bits(),
+                h.optimality.to_bits(),
+                h.step.to_bits(),
+                h.evaluations as u64,
+            ]
+        })
+        .collect()
+}
+
+#[test]
+fn backends_give_the_same_bits_on_one_thread_and_two() {
+    // The finite differences run on the rayon pool; results are gathered
+    // in index order, so the solve must not depend on the thread count.
+    for m in all_methods() {
+        let s = if m == Method::Cobyla {
+            cobyla()
+        } else {
+            settings(m)
+        };
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| optim::solve(&hs071(), &s, &mut |_| {}))
+        };
+        let (one, two) = (on(1), on(2));
+        assert_eq!(one.x, two.x, "{m:?}");
+        assert_eq!(one.evaluations, two.evaluations, "{m:?}");
+        assert_eq!(bits(&one.history), bits(&two.history), "{m:?}");
+    }
+}
+
+#[test]
+fn every_method_logs_its_iterations_and_counts_its_simulations() {
+    for m in all_methods() {
+        let s = if m == Method::Cobyla {
+            cobyla()
+        } else {
+            settings(m)
+        };
+        let mut seen = Vec::new();
+        let sol = optim::solve(&hs035(), &s, &mut |it| seen.push(it.clone()));
+        assert_eq!(bits(&seen), bits(&sol.history), "{m:?}");
+        // The start and each iterate; a solve converged at an iterate took
+        // one step fewer.
+        let n = sol.history.len();
+        assert!(
+            sol.iterations == n || sol.iterations + 1 == n,
+            "{m:?}: {} of {n}",
+            sol.iterations
+        );
+        let evals: Vec<usize> = sol.history.iter().map(|h| h.evaluations).collect();
+        assert!(evals.windows(2).all(|w| w[0] <= w[1]), "{m:?}: {evals:?}");
+        assert!(sol.evaluations >= evals[evals.len() - 1], "{m:?}");
+        for (k, h) in sol.history.iter().enumerate() {
+            assert_eq!(h.iteration, k, "{m:?}");
+        }
+    }
 }

@@ -181,11 +181,18 @@ pub enum Command {
     Planets,
 }
 
-/// `--method`: one of the optimization methods.
+/// `--method`: one of the optimization methods (one this build has).
 pub fn parse_method(s: &str) -> Result<Method, String> {
-    match s {
-        "sqp" => Ok(Method::Sqp),
-        "pgm" => Ok(Method::Pgm),
-        other => Err(format!("unknown method '{other}' (sqp or pgm)")),
+    let Some(m) = Method::from_name(s) else {
+        let names: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+        return Err(format!(
+            "unknown method '{s}' ({} or {})",
+            names[..names.len() - 1].join(", "),
+            names[names.len() - 1]
+        ));
+    };
+    match m.unavailable() {
+        Some(why) => Err(why),
+        None => Ok(m),
     }
 }

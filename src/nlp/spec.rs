@@ -10,7 +10,7 @@ use crate::optim::{FdKind, Method};
 #[derive(Clone, Debug, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct OptimizeFile {
-    /// `sqp` (default) or `pgm`.
+    /// `sqp` (default), `pgm`, `slsqp`, `cobyla` or `ipopt`.
     pub method: Option<Method>,
     /// Iteration limit.
     pub max_iterations: Option<usize>,

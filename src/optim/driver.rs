@@ -130,6 +130,11 @@ impl<'a> State<'a> {
         }
     }
 
+    /// Largest scaled violation at the best point so far (≤ 1 = feasible).
+    pub fn best_violation(&self) -> f64 {
+        self.sc.violation(&self.best.1.c)
+    }
+
     /// A trial point, counted and offered as the best: its evaluation, or
     /// None when it cannot be evaluated (a rejected step).
     pub fn trial(&mut self, xh: &[f64]) -> Option<Eval> {
@@ -201,7 +206,7 @@ impl<'a> State<'a> {
     }
 
     /// The solution: the best point found, and how the solve ended.
-    fn finish(self, status: Status, message: impl Into<String>, iterations: usize) -> Solution {
+    pub fn finish(self, status: Status, message: impl Into<String>, iterations: usize) -> Solution {
         let (xh, e) = &self.best;
         Solution {
             status,

@@ -3,12 +3,16 @@
 //! iteration loop (`driver`: the iteration count, the best point, the
 //! history, the observer, POST's stall rule, the final status) and share the
 //! settings, finite differences ([`fd`]), the first-order optimality tests
-//! (`kkt`) and the result type. Not converging is a status, never an error.
+//! (`kkt`) and the result type. Established solvers are backends beside
+//! them (`external`: SLSQP, COBYLA and, with the cargo feature `ipopt`,
+//! IPOPT) on the same scaled problem, finite differences and driver state.
+//! Not converging is a status, never an error.
 //!
 //! Knows nothing of rockets: it sees only the [`Nlp`] trait.
 
 mod dense;
 mod driver;
+mod external;
 pub mod fd;
 mod kkt;
 pub mod nlp;
@@ -27,22 +31,57 @@ pub enum Method {
     Sqp,
     /// POST's projected-gradient method.
     Pgm,
+    /// Kraft's SLSQP (the `slsqp` crate, NLopt's version of the algorithm
+    /// behind scipy's).
+    Slsqp,
+    /// Powell's derivative-free COBYLA (the `cobyla` crate, from NLopt).
+    Cobyla,
+    /// The interior-point solver IPOPT (the `ipopt` crate on the system's
+    /// library); only in a build with the cargo feature `ipopt`.
+    Ipopt,
 }
 
 impl Method {
-    /// `sqp` or `pgm`.
+    /// Every method, in the order the CLI lists them.
+    pub const ALL: [Method; 5] = [
+        Method::Sqp,
+        Method::Pgm,
+        Method::Slsqp,
+        Method::Cobyla,
+        Method::Ipopt,
+    ];
+
+    /// `sqp`, `pgm`, `slsqp`, `cobyla` or `ipopt`.
     pub fn name(self) -> &'static str {
         match self {
             Method::Sqp => "sqp",
             Method::Pgm => "pgm",
+            Method::Slsqp => "slsqp",
+            Method::Cobyla => "cobyla",
+            Method::Ipopt => "ipopt",
         }
+    }
+
+    /// The method named `name` (as [`Method::name`] spells it).
+    pub fn from_name(name: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// Why this build cannot run the method, if it cannot: IPOPT needs
+    /// the cargo feature `ipopt`.
+    pub fn unavailable(self) -> Option<String> {
+        (self == Method::Ipopt && !cfg!(feature = "ipopt")).then(|| {
+            "method 'ipopt' needs post-opt built with `--features ipopt` \
+             (and Debian's coinor-libipopt-dev)"
+                .to_string()
+        })
     }
 }
 
 /// Solver settings (flat, with defaults).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
-    /// SQP or PGM.
+    /// The method.
     pub method: Method,
     /// Iteration limit.
     pub max_iterations: usize,
@@ -80,8 +119,11 @@ impl Settings {
         })
     }
 
-    /// Checks the settings.
+    /// Checks the settings (including that this build has the method).
     pub fn validate(&self) -> Result<(), String> {
+        if let Some(why) = self.method.unavailable() {
+            return Err(why);
+        }
         if self.max_iterations == 0 {
             return Err("max_iterations must be at least 1".into());
         }
@@ -167,7 +209,22 @@ pub struct Solution {
 }
 
 /// Solves with the method in `settings`, reporting each iteration to `observer`.
+/// A method this build does not have (see [`Method::unavailable`]) ends
+/// as `simulation_failed` before anything is evaluated, with the reason.
 pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Iteration)) -> Solution {
+    if let Some(why) = settings.method.unavailable() {
+        return Solution {
+            status: Status::SimulationFailed,
+            message: why,
+            x: nlp.variables().iter().map(|v| v.initial).collect(),
+            objective: f64::NAN,
+            c: vec![f64::NAN; nlp.constraints().len()],
+            max_violation: f64::INFINITY,
+            iterations: 0,
+            evaluations: 0,
+            history: Vec::new(),
+        };
+    }
     let (st, start) = match driver::State::start(nlp, observer) {
         Ok(s) => s,
         Err(failed) => return failed,
@@ -180,5 +237,8 @@ pub fn solve(nlp: &dyn Nlp, settings: &Settings, observer: &mut dyn FnMut(&Itera
             settings,
         ),
         Method::Pgm => driver::drive(st, |_, x, e| pgm::Pgm::new(settings, x, e), start, settings),
+        Method::Slsqp => external::slsqp::solve(st, start, settings),
+        Method::Cobyla => external::cobyla::solve(st, start, settings),
+        Method::Ipopt => external::ipopt(st, start, settings),
     }
 }
