@@ -132,3 +132,61 @@ fn eval_serves_an_outside_optimizer() {
     assert_eq!(answers[2]["ok"], false);
     assert_eq!(answers[3]["ok"], false, "{}", answers[3]);
 }
+
+#[test]
+fn an_unknown_method_lists_them_all() {
+    let out = post_opt()
+        .args(["solve", "--method", "newton"])
+        .arg(common::repo("problems/shuttle_ascent.toml"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("unknown method 'newton' (sqp, pgm, slsqp, cobyla or ipopt)"),
+        "{err}"
+    );
+}
+
+#[test]
+fn slsqp_solves_the_shuttle_from_the_cli() {
+    let out = post_opt()
+        .args(["solve", "--json", "--method", "slsqp"])
+        .arg(common::repo("problems/shuttle_ascent.toml"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["status"], "converged", "{doc}");
+    assert_eq!(doc["method"], "slsqp");
+    // SQP's optimum (7883.311 m/s) to within the constraint tolerances.
+    let v = doc["objective"].as_f64().unwrap();
+    assert!((v - 7883.31).abs() < 0.05, "{v}");
+}
+
+#[test]
+fn ipopt_solves_the_shuttle_or_names_its_feature() {
+    let out = post_opt()
+        .args(["solve", "--json", "--method", "ipopt"])
+        .arg(common::repo("problems/shuttle_ascent.toml"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    if cfg!(feature = "ipopt") {
+        assert!(out.status.success(), "{err}");
+        let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(doc["status"], "converged", "{doc}");
+        let v = doc["objective"].as_f64().unwrap();
+        assert!((v - 7883.31).abs() < 0.05, "{v}");
+    } else {
+        assert!(!out.status.success());
+        assert!(
+            err.contains("method 'ipopt' needs post-opt built with `--features ipopt`"),
+            "{err}"
+        );
+    }
+}

@@ -937,3 +937,17 @@ fn every_method_logs_its_iterations_and_counts_its_simulations() {
         }
     }
 }
+
+#[test]
+fn ipopt_without_its_feature_is_refused_by_name() {
+    if cfg!(feature = "ipopt") {
+        return;
+    }
+    let s = settings(Method::Ipopt);
+    let why = s.validate().unwrap_err();
+    assert!(why.contains("`--features ipopt`"), "{why}");
+    let sol = optim::solve(&hs035(), &s, &mut |_| {});
+    assert_eq!(sol.status, Status::SimulationFailed);
+    assert_eq!(sol.message, why);
+    assert_eq!(sol.evaluations, 0);
+}
