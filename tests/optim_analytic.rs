@@ -595,8 +595,8 @@ fn cobyla() -> Settings {
 #[test]
 fn backends_solve_hock_schittkowski_71() {
     // Forward differences, as SQP: the objective to 1e-6, x to 1e-4
-    // (measured: SLSQP 5 iterations / 25 simulations, f off by 6e-8; IPOPT
-    // 8 / 45, f off by 1e-8).
+    // (measured: SLSQP 4 iterations / 25 simulations, f off by 6e-8; IPOPT
+    // 7 / 45, f off by 1e-9).
     for m in gradient_backends() {
         let sol = optim::solve(&hs071(), &settings(m), &mut |_| {});
         let name = format!("HS71 {}", m.name());
