@@ -51,6 +51,14 @@ fn con(kind: ConKind) -> ConInfo {
     }
 }
 
+/// Every gradient method this build has.
+fn gradient_methods() -> Vec<Method> {
+    Method::ALL
+        .into_iter()
+        .filter(|m| m.unavailable().is_none() && *m != Method::Cobyla)
+        .collect()
+}
+
 fn settings(method: Method) -> Settings {
     Settings {
         method,
@@ -91,15 +99,16 @@ fn linear_targets_take_the_pseudo_inverse_step_in_scaled_units() {
     let want: Vec<f64> = (0..3)
         .map(|k| nlp.vars[k].initial + t[k] * (at[0][k] * y[0] + at[1][k] * y[1]))
         .collect();
-    for method in [Method::Sqp, Method::Pgm] {
+    for method in gradient_methods() {
         let sol = optim::solve(&nlp, &settings(method), &mut |_| {});
         assert_eq!(sol.status, Status::Converged, "{method:?}: {}", sol.message);
         for (x, w) in sol.x.iter().zip(&want) {
             assert!((x - w).abs() < 1e-7, "{method:?}: {:?} vs {want:?}", sol.x);
         }
         let half_norm = change(&want, &nlp);
+        // (SLSQP meets equalities within a tenth of their tolerance.)
         assert!(
-            (sol.objective - half_norm).abs() < 1e-9,
+            (sol.objective - half_norm).abs() < 1e-6,
             "{method:?}: objective {} vs ½‖Δu‖² {half_norm}",
             sol.objective
         );
@@ -136,7 +145,7 @@ fn a_curved_target_is_met_at_the_nearest_point_not_the_first_one_reached() {
     let nlp = hyperbola(ConKind::Eq);
     let best = change(&[t1, t2], &nlp);
     assert!((best - 0.1184).abs() < 1e-4, "{best}");
-    for method in [Method::Sqp, Method::Pgm] {
+    for method in gradient_methods() {
         let mut log = Vec::new();
         let sol = optim::solve(&nlp, &settings(method), &mut |it| log.push(it.clone()));
         assert_eq!(sol.status, Status::Converged, "{method:?}: {}", sol.message);
@@ -145,8 +154,9 @@ fn a_curved_target_is_met_at_the_nearest_point_not_the_first_one_reached() {
             "{method:?}: {:?} vs ({t1}, {t2})",
             sol.x
         );
+        // (A miss inside the tolerance buys up to λ·1e-6 of change.)
         assert!(
-            (sol.objective - best).abs() < 1e-7,
+            (sol.objective - best).abs() < 1e-6,
             "{method:?}: {}",
             sol.objective
         );
@@ -162,7 +172,7 @@ fn an_active_inequality_target_is_met_at_the_nearest_point_and_an_inactive_one_c
     let (t1, t2) = nearest_on_hyperbola();
     // x1·x2 ≥ 1: active, the same answer as the equality.
     let nlp = hyperbola(ConKind::Ineq);
-    for method in [Method::Sqp, Method::Pgm] {
+    for method in gradient_methods() {
         let sol = optim::solve(&nlp, &settings(method), &mut |_| {});
         assert_eq!(sol.status, Status::Converged, "{method:?}: {}", sol.message);
         // Along the curve the change is flat to first order: the point
@@ -185,7 +195,7 @@ fn an_active_inequality_target_is_met_at_the_nearest_point_and_an_inactive_one_c
         c: |x| vec![x[0] * x[1] - 1.0],
         ..hyperbola(ConKind::Ineq)
     };
-    for method in [Method::Sqp, Method::Pgm] {
+    for method in gradient_methods() {
         let sol = optim::solve(&nlp, &settings(method), &mut |_| {});
         assert_eq!(sol.status, Status::Converged, "{method:?}: {}", sol.message);
         assert_eq!(sol.x, vec![2.0, 0.0], "{method:?}");
@@ -197,7 +207,7 @@ fn an_active_inequality_target_is_met_at_the_nearest_point_and_an_inactive_one_c
 /// variable: three targets, four variables, a curve of solutions. The
 /// first feasible point SQP reached before targeting minimized the change
 /// had ½‖Δu‖² = 1.81 (the kick shortened by 0.9 s); the smallest change
-/// keeps the kick and turns the azimuth: 1.4045 by both methods, each
+/// keeps the kick and turns the azimuth: 1.4045 by every method, each
 /// within what the targets' tolerances buy of the other.
 #[test]
 fn an_underdetermined_launcher_is_targeted_with_the_smallest_change() {
@@ -212,9 +222,9 @@ fn an_underdetermined_launcher_is_targeted_with_the_smallest_change() {
     let nlp = post_opt::nlp::SimNlp::new("t.toml", &text, &file).unwrap();
     assert_eq!(nlp.variables().len(), 4);
     let mut found = Vec::new();
-    for method in [Method::Sqp, Method::Pgm] {
+    for method in gradient_methods() {
         let sol = common::solve_converged(&nlp, method);
-        assert!(sol.max_violation <= 1.0);
+        assert!(sol.max_violation <= 1.0, "{method:?}");
         assert!(
             sol.objective > 1.40 && sol.objective < 1.41,
             "{method:?}: {}",
@@ -224,5 +234,7 @@ fn an_underdetermined_launcher_is_targeted_with_the_smallest_change() {
         assert!((sol.x[2] - 4.0).abs() < 0.01, "{method:?}: {:?}", sol.x);
         found.push(sol.objective);
     }
-    assert!((found[0] - found[1]).abs() < 1e-3, "{found:?}");
+    for f in &found {
+        assert!((f - found[0]).abs() < 1e-3, "{found:?}");
+    }
 }
