@@ -79,10 +79,16 @@ pub enum Command {
     },
     /// Solve with several methods and compare them side by side.
     Compare {
-        file: PathBuf,
-        /// Comma-separated methods.
+        /// One or more problem files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Comma-separated methods, or `all` (every method this build has).
         #[arg(long, default_value = "sqp,pgm")]
         methods: String,
+        /// One Markdown table per problem (status, objective, largest
+        /// violation, reported point, iterations, simulations, wall time).
+        #[arg(long)]
+        markdown: bool,
         /// A convergence figure with one curve per method.
         #[command(flatten)]
         plot: PlotArgs,

@@ -45,10 +45,11 @@ pub fn run() -> Result<Exit, CliError> {
             &plot,
         ),
         Command::Compare {
-            file,
+            files,
             methods,
+            markdown,
             plot,
-        } => compare::run(&file, &methods, &plot),
+        } => compare::run(&files, &methods, markdown, &plot),
         Command::Eval { file, describe } => eval::run(&file, describe),
         Command::Batch {
             file,

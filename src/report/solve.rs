@@ -132,3 +132,28 @@ pub fn compare_row(r: &SolveRecord) -> String {
         r.wall_time_s
     )
 }
+
+/// A problem's comparison as a Markdown table (a heading with its name).
+pub fn compare_markdown(name: &str, records: &[SolveRecord]) -> String {
+    let mut s = format!(
+        "### {name}\n\n| method | status | objective | max viol | point | iter | sims | wall [s] |\n\
+         |---|---|---:|---:|---|---:|---:|---:|\n"
+    );
+    for r in records {
+        s += &format!(
+            "| {} | {} | {} | {:.3e} | {} | {} | {} | {:.3} |\n",
+            r.method,
+            r.status.name(),
+            r.objective
+                .map_or_else(|| "-".to_string(), |v| format!("{v:.6}")),
+            r.max_constraint_violation,
+            r.reported_point
+                .as_ref()
+                .map_or_else(|| "-".to_string(), |p| p.short()),
+            r.iterations,
+            r.simulations,
+            r.wall_time_s
+        );
+    }
+    s
+}
