@@ -61,6 +61,10 @@ impl AxisHistory {
             self.values[k] = v;
             let xs = &axis.breakpoints;
             let (lo, hi) = (xs[0], xs[xs.len() - 1]);
+            let outside = v < lo || v > hi;
+            if !outside && (first || (v0 >= lo && v0 <= hi)) {
+                continue;
+            }
             // How far beyond the table (negative inside).
             let beyond = |x: f64| (lo - x).max(x - hi);
             let e1 = beyond(v);
@@ -75,20 +79,18 @@ impl AxisHistory {
             } else {
                 0.0
             };
-            if e1 > 0.0 || e0 > 0.0 {
-                let e = &mut self.edges[k];
-                e.0 = e.0.max(lo - v);
-                e.1 = e.1.max(v - hi);
-                e.2 += outside * step;
-                if e.3.is_nan() {
-                    e.3 = if first {
-                        p.t
-                    } else if e0 >= 0.0 {
-                        t0
-                    } else {
-                        p.t - outside * step
-                    };
-                }
+            let e = &mut self.edges[k];
+            e.0 = e.0.max(lo - v);
+            e.1 = e.1.max(v - hi);
+            e.2 += outside * step;
+            if e.3.is_nan() {
+                e.3 = if first {
+                    p.t
+                } else if e0 >= 0.0 {
+                    t0
+                } else {
+                    p.t - outside * step
+                };
             }
         }
     }
