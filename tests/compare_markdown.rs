@@ -55,7 +55,11 @@ fn every_method_over_two_problems_as_markdown_tables() {
     if cfg!(feature = "ipopt") {
         assert!(out.contains("| ipopt | converged |"), "{out}");
     } else {
-        assert!(out.contains("note: method 'ipopt' needs post-opt built with `--features ipopt`"));
+        assert!(
+            err.contains("note: method 'ipopt' needs post-opt built with `--features ipopt`"),
+            "{err}"
+        );
+        assert!(!out.contains("note:"), "{out}");
     }
 }
 

@@ -99,6 +99,7 @@ fn every_line_is_answered_and_bad_ones_say_what_was_expected() {
         br#"{"x": [1, 2, 3], "jacobain": true}"#.to_vec(),
         br#"{"x": [1, 2]}"#.to_vec(),
         b"{not json".to_vec(),
+        b"[-1.5, -75.0, -0.1]".to_vec(),
         br#"{"x": [-1.5, -75.0, -0.1]}"#.to_vec(),
     ];
     let a = ask("docs/example.toml", &lines);
@@ -114,8 +115,13 @@ fn every_line_is_answered_and_bad_ones_say_what_was_expected() {
     );
     assert!(error(4).contains("2 numbers given") && error(4).contains("with 3 numbers"));
     assert!(error(5).contains("bad JSON"), "{}", error(5));
-    assert!(a[..6].iter().all(|v| v["ok"] == false));
-    assert_eq!(a[6]["ok"], true);
+    assert!(
+        error(6).contains("a request is a JSON object"),
+        "{}",
+        error(6)
+    );
+    assert!(a[..7].iter().all(|v| v["ok"] == false));
+    assert_eq!(a[7]["ok"], true);
 }
 
 #[test]

@@ -117,3 +117,23 @@ fn bounds_that_cross_or_exclude_the_start() {
         "{e}"
     );
 }
+
+#[test]
+fn a_bad_setting_and_a_target_with_limits_name_their_key() {
+    let e = error_of(|t| {
+        t.replacen(
+            "max_iterations = 300",
+            "max_iterations = 300\nfd_step = 0.0",
+            1,
+        )
+    });
+    assert!(
+        e.contains("optimize.fd_step: fd_step must be in (0, 0.1)") && e.starts_with("s.toml:172:"),
+        "{e}"
+    );
+    let e = error_of(|t| t.replacen("target = 92599.764", "target = 92599.764\nmin = 1.0", 1));
+    assert!(
+        e.contains("optimize.constraint[0].target: give a target, or min and/or max, not both"),
+        "{e}"
+    );
+}

@@ -89,8 +89,9 @@ pub fn run(
             figures::convergence(file, nlp, &histories, &dir, &plot.plot_format.0)?;
         }
     }
+    // On stderr, so that a redirected Markdown file holds only the tables.
     for note in lacking {
-        emit(&format!("note: {note}\n"));
+        eprintln!("note: {note}");
     }
     // The worst outcome of the methods.
     Ok(if statuses.contains(&ResultStatus::SimulationFailed) {

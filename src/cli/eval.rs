@@ -60,6 +60,9 @@ fn answer(nlp: &SimNlp, line: &str) -> Value {
         "expected {{\"x\": [...]}} with {n} number{} (and \"jacobian\": true for derivatives)",
         if n == 1 { "" } else { "s" }
     );
+    if !line.trim_start().starts_with('{') && serde_json::from_str::<Value>(line).is_ok() {
+        return json!({"ok": false, "error": format!("a request is a JSON object: {expected}")});
+    }
     let req: Request = match serde_json::from_str(line) {
         Ok(r) => r,
         Err(e) if e.is_syntax() || e.is_eof() => {

@@ -179,7 +179,18 @@ fn settings(loc: &Locator, opt: &OptimizeFile) -> Result<Settings, InputError> {
     settings.fd = opt.fd.unwrap_or(settings.fd);
     settings.fd_step = opt.fd_step.or(settings.fd_step);
     settings.max_step = opt.max_step.unwrap_or(settings.max_step);
-    settings.validate().map_err(|m| loc.invalid(&root(), m))?;
+    // The message starts with the setting it is about: point at that key.
+    settings.validate().map_err(|m| {
+        let key = m.split_whitespace().next().unwrap_or_default();
+        if m.starts_with(key)
+            && !key.is_empty()
+            && key.chars().all(|c| c == '_' || c.is_ascii_lowercase())
+        {
+            loc.invalid(&root().key(key), m)
+        } else {
+            loc.invalid(&root(), m)
+        }
+    })?;
     Ok(settings)
 }
 
@@ -431,6 +442,12 @@ fn constraint(
                 v.push((ConForm::Max(hi), "<=", hi));
             }
             v
+        }
+        (Some(_), _, _) => {
+            return Err(loc.invalid(
+                &p.key("target"),
+                "give a target, or min and/or max, not both",
+            ));
         }
         _ => return Err(loc.invalid(p, "give target, or min and/or max")),
     };
