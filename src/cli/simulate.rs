@@ -34,7 +34,7 @@ pub fn check_optimize(file: &Path) -> Result<(), CliError> {
     if toml {
         let src = post_opt::nlp::Source::read(file)?;
         if src.file.optimize.is_some() {
-            post_opt::nlp::SimNlp::from_source(&src)?;
+            post_opt::nlp::SimNlp::check(&src.name, &src.text, &src.file)?;
         }
     }
     Ok(())

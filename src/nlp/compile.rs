@@ -22,8 +22,19 @@ fn root() -> KeyPath {
 
 impl SimNlp {
     /// Reads `[optimize]` of a parsed problem file; `text` (may be empty)
-    /// locates errors.
+    /// locates errors. A path limit's humps are found by flying the start.
     pub fn new(name: &str, text: &str, file: &ProblemFile) -> Result<SimNlp, InputError> {
+        let mut nlp = SimNlp::compiled(name, text, file)?;
+        nlp.split_humps();
+        Ok(nlp)
+    }
+
+    /// Checks `[optimize]` as [`SimNlp::new`] does, without flying.
+    pub fn check(name: &str, text: &str, file: &ProblemFile) -> Result<(), InputError> {
+        SimNlp::compiled(name, text, file).map(|_| ())
+    }
+
+    fn compiled(name: &str, text: &str, file: &ProblemFile) -> Result<SimNlp, InputError> {
         let loc = Locator { name, text };
         let Some(value) = &file.optimize else {
             return Err(InputError::Missing {
@@ -92,7 +103,6 @@ impl SimNlp {
             reuse: ReuseCache::default(),
         };
         nlp.prebuilt = Prebuilt::of(&nlp);
-        nlp.split_humps();
         Ok(nlp)
     }
 
