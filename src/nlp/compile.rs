@@ -132,7 +132,7 @@ impl SimNlp {
         };
         let (mut cons, mut info) = (Vec::new(), Vec::new());
         for (row, ci) in self.cons.drain(..).zip(self.con_info.drain(..)) {
-            let pts = splittable(&row).then(|| row.0.samples(&run)).flatten();
+            let pts = splittable(&row).then(|| row.0.samples(&run).ok()).flatten();
             let At::Path(phase, max, _) = row.0.at.clone() else {
                 cons.push(row);
                 info.push(ci);
@@ -192,10 +192,7 @@ fn settings(loc: &Locator, opt: &OptimizeFile) -> Result<Settings, InputError> {
     // The message starts with the setting it is about: point at that key.
     settings.validate().map_err(|m| {
         let key = m.split_whitespace().next().unwrap_or_default();
-        if m.starts_with(key)
-            && !key.is_empty()
-            && key.chars().all(|c| c == '_' || c.is_ascii_lowercase())
-        {
+        if !key.is_empty() && key.chars().all(|c| c == '_' || c.is_ascii_lowercase()) {
             loc.invalid(&root().key(key), m)
         } else {
             loc.invalid(&root(), m)

@@ -103,46 +103,37 @@ impl Output {
                 })?;
                 Ok(s.values[idx] * scale)
             }
-            At::Path(ph, max, window) => {
-                let phase_index = match ph {
-                    None => None,
-                    Some(name) => Some(
-                        run.phases
-                            .iter()
-                            .position(|p| &p.name == name)
-                            .ok_or_else(|| EvalError(format!("phase '{name}' was not reached")))?,
-                    ),
-                };
-                let pts: Vec<(f64, f64)> = run
-                    .trajectory
-                    .iter()
-                    .filter(|p| phase_index.is_none_or(|i| p.phase == i))
-                    .map(|p| (p.values[Var::Time.index()], p.values[idx] * scale))
-                    .filter(|(t, _)| window.holds(*t))
-                    .collect();
+            At::Path(_, max, window) => {
+                let mut pts = self.samples(run)?;
+                pts.retain(|(t, _)| window.holds(*t));
                 Ok(path_extreme(&pts, *max))
             }
         }
     }
 
-    /// The samples `(t, v)` of a path output in a run (v in the key's
-    /// unit), for finding its humps; None for other outputs.
-    pub fn samples(&self, run: &Run) -> Option<Vec<(f64, f64)>> {
+    /// The samples `(t, v)` of a path output in a run over its phase or the
+    /// whole flight (v in the key's unit; its window not applied); an
+    /// error for other outputs or a phase the run did not reach.
+    pub fn samples(&self, run: &Run) -> Result<Vec<(f64, f64)>, EvalError> {
         let At::Path(ph, _, _) = &self.at else {
-            return None;
+            return Err(EvalError("not a path output".into()));
         };
         let phase_index = match ph {
             None => None,
-            Some(name) => Some(run.phases.iter().position(|p| &p.name == name)?),
+            Some(name) => Some(
+                run.phases
+                    .iter()
+                    .position(|p| &p.name == name)
+                    .ok_or_else(|| EvalError(format!("phase '{name}' was not reached")))?,
+            ),
         };
         let (idx, scale) = (self.var.index(), self.var.display_scale());
-        Some(
-            run.trajectory
-                .iter()
-                .filter(|p| phase_index.is_none_or(|i| p.phase == i))
-                .map(|p| (p.values[Var::Time.index()], p.values[idx] * scale))
-                .collect(),
-        )
+        Ok(run
+            .trajectory
+            .iter()
+            .filter(|p| phase_index.is_none_or(|i| p.phase == i))
+            .map(|p| (p.values[Var::Time.index()], p.values[idx] * scale))
+            .collect())
     }
 }
 

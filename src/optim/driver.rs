@@ -110,15 +110,13 @@ impl<'a> State<'a> {
         })?;
         let mut sc = Scaled::new(nlp, e0.f);
         let xh: Vec<f64> = x0.iter().zip(&sc.typ).map(|(x, t)| x / t).collect();
-        if nlp.objective().is_none() {
+        let targeting = nlp.objective().is_none();
+        if targeting {
             sc.origin = Some(xh.clone());
         }
         let e = Eval {
-            f: if nlp.objective().is_none() {
-                0.0
-            } else {
-                e0.f / sc.fs
-            },
+            // Targeting: the change from the start, 0 there.
+            f: if targeting { 0.0 } else { e0.f / sc.fs },
             c: e0.c.iter().zip(&sc.cs).map(|(c, s)| c / s).collect(),
         };
         let st = State {

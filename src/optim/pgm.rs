@@ -184,7 +184,7 @@ impl Solver for Pgm {
         // freedom left) gives no optimization step, and no trials of one.
         let gp2 = dot(&gp, &gp);
         let no_freedom = gp2.sqrt() <= 1e-8 * norm_inf(&g).max(1e-300);
-        let du_o: Vec<f64> = if gp2 == 0.0 || no_freedom {
+        let du_o: Vec<f64> = if no_freedom {
             vec![0.0; n]
         } else {
             let kk = desired / gp2;

@@ -103,6 +103,13 @@ pub fn result_table(r: &SolveRecord) -> String {
     s
 }
 
+/// The reported point for a table column (`-` when none).
+fn point_short(r: &SolveRecord) -> String {
+    r.reported_point
+        .as_ref()
+        .map_or_else(|| "-".to_string(), |p| p.short())
+}
+
 /// Header of the comparison table: objective and violation are those of
 /// the reported point (`point`: the last iterate, or which one).
 pub fn compare_header() -> String {
@@ -124,9 +131,7 @@ pub fn compare_row(r: &SolveRecord) -> String {
             f64::NAN
         }),
         r.max_constraint_violation,
-        r.reported_point
-            .as_ref()
-            .map_or_else(|| "-".to_string(), |p| p.short()),
+        point_short(r),
         r.iterations,
         r.simulations,
         r.wall_time_s
@@ -147,9 +152,7 @@ pub fn compare_markdown(name: &str, records: &[SolveRecord]) -> String {
             r.objective
                 .map_or_else(|| "-".to_string(), |v| format!("{v:.6}")),
             r.max_constraint_violation,
-            r.reported_point
-                .as_ref()
-                .map_or_else(|| "-".to_string(), |p| p.short()),
+            point_short(r),
             r.iterations,
             r.simulations,
             r.wall_time_s
