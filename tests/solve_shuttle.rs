@@ -132,3 +132,40 @@ fn pgm_converges_near_the_sqp_optimum() {
         pgm.iterations, pgm.evaluations, pgm.objective
     );
 }
+
+/// The shuttle with both targets a hundred times tighter (altitude within
+/// 5 mm, flight-path angle within 5e-6 deg). The optimization step then
+/// leaves the constraint surface by far more than the tolerance, and PGM,
+/// with one restoring correction per trial, refused every step and stopped
+/// by POST's rule at 7,880.21 m/s, 3 m/s short. Restored by repeated
+/// corrections it ends within 0.02 m/s of SQP's optimum at the file's
+/// tolerances (SLSQP on the tight problem: 7,883.3109; the tolerance band's
+/// worth at the file's tolerances is below 0.01 m/s).
+#[test]
+fn pgm_holds_tight_tolerances() {
+    let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
+    let tight = text
+        .replace("tolerance = 0.5\n", "tolerance = 0.005\n")
+        .replace("tolerance = 5e-4\n", "tolerance = 5e-6\n");
+    assert_eq!(tight.matches("tolerance = 0.005\n").count(), 1);
+    assert_eq!(tight.matches("tolerance = 5e-6\n").count(), 1);
+    let (_, file) = parse_toml("shuttle_tight.toml", &tight).unwrap();
+    let nlp = SimNlp::new("shuttle_tight.toml", "", &file).unwrap();
+    let nominal = shuttle();
+    let sqp = optim::solve(&nominal, &nominal.settings, &mut |_| {});
+    let mut settings = nlp.settings.clone();
+    settings.method = Method::Pgm;
+    let pgm = optim::solve(&nlp, &settings, &mut |_| {});
+    assert_eq!(pgm.status, Status::Converged, "{}", pgm.message);
+    assert!(pgm.max_violation <= 1.0, "violation {}", pgm.max_violation);
+    assert!(
+        (pgm.objective - sqp.objective).abs() < 0.02,
+        "pgm {} vs sqp {}",
+        pgm.objective,
+        sqp.objective
+    );
+    println!(
+        "pgm, tight: {} iterations, {} simulations, {:.4} m/s",
+        pgm.iterations, pgm.evaluations, pgm.objective
+    );
+}

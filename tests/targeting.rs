@@ -149,8 +149,11 @@ fn a_curved_target_is_met_at_the_nearest_point_not_the_first_one_reached() {
         let mut log = Vec::new();
         let sol = optim::solve(&nlp, &settings(method), &mut |it| log.push(it.clone()));
         assert_eq!(sol.status, Status::Converged, "{method:?}: {}", sol.message);
+        // The reported point is the best one flown within the tolerance: a
+        // miss of up to 1e-6 buys λ·1e-6 ≈ 2.3e-7 of change, which pays for
+        // a slide along the curve of up to √(2·2.3e-7) ≈ 7e-4.
         assert!(
-            (sol.x[0] - t1).abs() < 1e-5 && (sol.x[1] - t2).abs() < 1e-5,
+            (sol.x[0] - t1).abs() < 1e-3 && (sol.x[1] - t2).abs() < 1e-3,
             "{method:?}: {:?} vs ({t1}, {t2})",
             sol.x
         );

@@ -16,9 +16,10 @@
 //!    tolerances; from an infeasible one the least violated
 //!    trial (cost breaks ties among feasible ones), so that feasibility comes
 //!    first. A trial more than a tenth of a tolerance off the
-//!    constraints is first restored: one more correction step with the same
-//!    sensitivities (capped like the step), kept when it lowers the
-//!    violation. The optimization step leaves the constraint surface at
+//!    constraints is first restored: up to three more correction steps with
+//!    the same sensitivities (capped like the step), each kept when it
+//!    lowers the violation, the next flown while the last one halved it
+//!    (with tight tolerances one is not enough). The optimization step leaves the constraint surface at
 //!    second order; judged by the raw cost, cost bought with violation
 //!    within the tolerance is handed back by the next correction, a limit
 //!    cycle on curved constraints (VLS-alfa's orbit constraints, where the
@@ -54,6 +55,9 @@ use super::driver::{Progress, Solver, State};
 use super::kkt::{kkt_multipliers, mask, on_bounds, optimality};
 use super::nlp::{Eval, Scaled};
 use super::{Settings, Status};
+
+/// Restoring corrections at most per trial of the optimization step.
+const RESTORATIONS: usize = 3;
 
 /// PGM's state between iterations.
 pub(crate) struct Pgm {
@@ -224,21 +228,35 @@ impl Solver for Pgm {
             let xt = trial(a);
             let Some(et) = st.trial(&xt) else { return };
             // Restoration: the optimization step leaves the constraint surface
-            // at second order; one more correction with the same sensitivities
-            // brings the trial back before it is judged.
-            if a > 0.0 && !active.is_empty() && st.sc.violation(&et.c) > 0.1 {
-                let c_t: Vec<f64> = active.iter().map(|&i| et.c[i]).collect();
-                let d: Vec<f64> = min_norm_correction(n, &p, &c_t)
-                    .iter()
-                    .zip(&w_inv_sqrt)
-                    .map(|(dj, w)| dj * w)
-                    .collect();
-                let xr = step_from(&xt, d);
-                if let Some(er) = st.trial(&xr)
-                    && st.sc.violation(&er.c) < st.sc.violation(&et.c)
-                {
-                    tried.push((a, xr, er));
-                    return;
+            // at second order; corrections with the same sensitivities (a
+            // chord Newton iteration, one flight each) bring the trial back
+            // before it is judged, for as long as each one still halves the
+            // violation. With tight tolerances one is not enough: the
+            // departure, in tolerances, grows with their inverse.
+            let (mut xt, mut et) = (xt, et);
+            if a > 0.0 && !active.is_empty() {
+                for _ in 0..RESTORATIONS {
+                    let v = st.sc.violation(&et.c);
+                    if v <= 0.1 {
+                        break;
+                    }
+                    let c_t: Vec<f64> = active.iter().map(|&i| et.c[i]).collect();
+                    let d: Vec<f64> = min_norm_correction(n, &p, &c_t)
+                        .iter()
+                        .zip(&w_inv_sqrt)
+                        .map(|(dj, w)| dj * w)
+                        .collect();
+                    let xr = step_from(&xt, d);
+                    match st.trial(&xr) {
+                        Some(er) if st.sc.violation(&er.c) < v => {
+                            let halved = st.sc.violation(&er.c) <= 0.5 * v;
+                            (xt, et) = (xr, er);
+                            if !halved {
+                                break;
+                            }
+                        }
+                        _ => break,
+                    }
                 }
             }
             tried.push((a, xt, et));
