@@ -3,6 +3,10 @@
 
 use crate::state::Var;
 
+/// A segment that is not held (in a `segments` argument): the axis is
+/// looked up at its current value, as when nothing is held.
+pub const LIVE: usize = usize::MAX;
+
 /// Index `i` and weight `w` so that x ≈ `xs[i] + w (xs[i+1] − xs[i])`, clamped to
 /// the table (w ∈ [0, 1]). `xs` is strictly increasing; a single point gives (0, 0).
 #[inline]
@@ -129,7 +133,10 @@ impl Table {
             let xs = &self.axes[k].breakpoints;
             s *= xs.len();
             let x = value_of(self.axes[k].var);
-            let seg = segments.map_or_else(|| segment(xs, x), |sg| sg[k]);
+            let seg = match segments {
+                Some(sg) if sg[k] != LIVE => sg[k],
+                _ => segment(xs, x),
+            };
             let (i, w) = in_segment(xs, seg, x, self.extrapolate);
             idx[k] = i;
             single[k] = xs.len() == 1;

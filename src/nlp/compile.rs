@@ -101,6 +101,7 @@ impl SimNlp {
             prebuilt: None,
             settings,
             reuse: ReuseCache::default(),
+            step_limit: std::sync::OnceLock::new(),
         };
         nlp.prebuilt = Prebuilt::of(&nlp);
         Ok(nlp)

@@ -16,12 +16,12 @@ pub mod paths;
 pub mod spec;
 
 use std::path::Path;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use crate::optim::{ConInfo, Eval, EvalError, Nlp, ObjInfo, Settings, VarInfo};
 use crate::problem::file::ProblemFile;
 use crate::problem::{InputError, Problem, build};
-use crate::sim::{Run, RunOptions, SimError, Simulator};
+use crate::sim::{RUN_STEP_LIMIT, Run, RunOptions, SimError, Simulator};
 use cache::{Prebuilt, ReuseCache};
 use outputs::{ConForm, Output};
 use paths::Slot;
@@ -96,7 +96,17 @@ pub struct SimNlp {
     pub settings: Settings,
     /// The runs last flown, to fly nearby points from.
     reuse: ReuseCache,
+    /// Integration steps a point may fly: [`TRIAL_STEP_FACTOR`] times the
+    /// start's (set when first needed).
+    step_limit: OnceLock<usize>,
 }
+
+/// A point that needs this many times the start's integration steps is
+/// refused (a failed point): a trial that wanders into a long coast would
+/// otherwise cost the step limit's second, over and over in a line search.
+const TRIAL_STEP_FACTOR: usize = 1000;
+/// The least step limit of a point, however short the start's flight.
+const TRIAL_STEP_FLOOR: usize = 10_000;
 
 impl SimNlp {
     /// Reads a TOML problem file with an `[optimize]` section.
@@ -114,6 +124,36 @@ impl SimNlp {
     pub fn start_from(&mut self, x: &[f64]) {
         for (v, x) in self.vars.iter_mut().zip(x) {
             v.initial = x.clamp(v.lower, v.upper);
+        }
+        self.step_limit = OnceLock::new();
+    }
+
+    /// The integration steps a point may fly (see [`TRIAL_STEP_FACTOR`]);
+    /// the whole run's limit when the start itself cannot be flown.
+    fn step_limit(&self) -> usize {
+        *self.step_limit.get_or_init(|| {
+            let x0: Vec<f64> = self.vars.iter().map(|v| v.initial).collect();
+            self.problem_for_run(&x0)
+                .ok()
+                .and_then(|p| Simulator::new(p).run(RunOptions::default()).ok())
+                .map_or(RUN_STEP_LIMIT, |run| {
+                    let steps: usize = run.phases.iter().map(|p| p.steps).sum();
+                    TRIAL_STEP_FACTOR
+                        .saturating_mul(steps)
+                        .clamp(TRIAL_STEP_FLOOR, RUN_STEP_LIMIT)
+                })
+        })
+    }
+
+    /// A simulation error as an evaluation error; a point cut off by its
+    /// step limit says where the limit comes from.
+    fn failed(&self, e: SimError) -> EvalError {
+        let limit = self.step_limit();
+        match e {
+            SimError::TooManySteps { .. } if limit < RUN_STEP_LIMIT => EvalError(format!(
+                "{e} (a point may fly {TRIAL_STEP_FACTOR} times the start's steps)"
+            )),
+            e => EvalError(e.to_string()),
         }
     }
 
@@ -150,8 +190,9 @@ impl SimNlp {
 
     /// The simulator of the problem at `x`.
     fn simulator_at(&self, x: &[f64]) -> Result<Simulator, EvalError> {
+        let limit = self.step_limit();
         self.problem_for_run(x)
-            .map(Simulator::new)
+            .map(|p| Simulator::new(p).with_step_limit(limit))
             .map_err(|e| EvalError(e.to_string()))
     }
 
@@ -159,7 +200,7 @@ impl SimNlp {
     /// a path constraint needs it (so reports of the run can evaluate them).
     pub fn run_at(&self, x: &[f64], record: bool) -> Result<Run, EvalError> {
         let sim = self.simulator_at(x)?;
-        let fail = |e: SimError| EvalError(e.to_string());
+        let fail = |e: SimError| self.failed(e);
         if record || self.record {
             return sim.run(RunOptions { record: true }).map_err(fail);
         }
@@ -182,7 +223,7 @@ impl SimNlp {
                 record: self.record,
             }),
         }
-        .map_err(|e| EvalError(e.to_string()))
+        .map_err(|e| self.failed(e))
     }
 
     /// The objective (minimization form) and constraint values of a run.

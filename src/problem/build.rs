@@ -23,6 +23,10 @@ use crate::state::{Level, Var};
 pub const DEFAULT_MAX_DURATION_S: f64 = 86_400.0;
 /// Default relative tolerance of the adaptive integrator.
 pub const DEFAULT_TOLERANCE: f64 = 1e-10;
+/// The shortest integration step (`step_s`, `max_step_s`) a phase may ask
+/// for: shorter ones cannot fly a phase of any length within a run's step
+/// limit, and below the time's rounding they cannot move it on at all.
+pub const MIN_STEP_S: f64 = 1e-6;
 
 /// Parses and builds a TOML problem. Returns the file struct too (the optimizer edits it).
 pub fn parse_toml(name: &str, text: &str) -> Result<(Problem, ProblemFile), InputError> {
@@ -80,6 +84,19 @@ impl Builder<'_> {
             x.is_finite() && x > 0.0,
             path,
             &format!("must be positive (got {x})"),
+        )?;
+        Ok(x)
+    }
+
+    /// An integration step: positive and no shorter than [`MIN_STEP_S`].
+    fn step(&self, x: f64, path: &KeyPath) -> Result<f64, InputError> {
+        self.positive(x, path)?;
+        self.check(
+            x >= MIN_STEP_S,
+            path,
+            &format!(
+                "must be at least {MIN_STEP_S:e} s (got {x:e}): a run's integration steps are limited, and a million such steps fly less than a second"
+            ),
         )?;
         Ok(x)
     }
@@ -951,10 +968,10 @@ impl Builder<'_> {
                 tolerance = self.positive(t, &p.key("tolerance"))?;
             }
             if let Some(m) = pf.max_step_s {
-                max_step_s = self.positive(m, &p.key("max_step_s"))?;
+                max_step_s = self.step(m, &p.key("max_step_s"))?;
             }
             let step_s = match (pf.step_s, prev) {
-                (Some(s), _) => self.positive(s, &p.key("step_s"))?,
+                (Some(s), _) => self.step(s, &p.key("step_s"))?,
                 (None, Some(pr)) => pr.step_s,
                 (None, None) => return Err(self.err(&p, "the first phase needs step_s")),
             };

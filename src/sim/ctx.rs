@@ -7,7 +7,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::orbit;
 use super::steering::{self, Frame, ResolvedLaw};
 use crate::models::aero::bracket;
-use crate::models::aero::{Axis, Table};
+use crate::models::aero::{Axis, LIVE, Table};
 use crate::models::atmosphere::{AtmState, Atmosphere};
 use crate::models::planet::Planet;
 use crate::models::propulsion::{PropulsionSet, Vehicle};
@@ -684,7 +684,7 @@ impl Ctx {
         let a1 = bt * (prop.vac_body_n() / m);
         let h_dot = self.v_rel.dot(&self.up());
         let drho = match ph.density_axis {
-            Some(k) if ph.frozen => env
+            Some(k) if ph.frozen && ph.segments[k] != LIVE => env
                 .atmosphere
                 .density_gradient_in(self.altitude_m, ph.segments[k]),
             _ => env.atmosphere.density_gradient(self.altitude_m),

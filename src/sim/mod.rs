@@ -42,8 +42,8 @@ use steering::{Frame, ResolvedLaw, ResolvedPoly};
 
 pub use reuse::{Kept, PhaseStart};
 pub use run::{
-    DIVERGED_SPEED_MPS, EndReason, PhaseOutcome, Run, RunOptions, RunStatus, SimError, Snapshot,
-    TableEdge, TrajectoryPoint,
+    DIVERGED_SPEED_MPS, EndReason, PhaseOutcome, RECORD_LIMIT, Run, RunOptions, RunStatus,
+    SimError, Snapshot, TableEdge, TrajectoryPoint,
 };
 
 /// An immutable, compiled problem; cheap to run many times, shareable across threads.
@@ -60,7 +60,15 @@ pub struct Simulator {
     /// Per phase: the vehicle's structure after the masses dropped so far.
     structure_mass_kg: Vec<f64>,
     y0: Y,
+    /// Integration steps a run may take (all phases together).
+    step_limit: usize,
 }
+
+/// Integration steps a run may take unless its caller says otherwise: about
+/// a second of flying on a shuttle-sized problem, far beyond any phase a
+/// sensible step flies (a step of 1 ms for 500 s), so that a step too
+/// short or a phase that never ends fails in bounded time.
+pub const RUN_STEP_LIMIT: usize = 500_000;
 
 /// What a phase flies with, resolved when the simulator is compiled.
 #[derive(Clone, Debug)]
@@ -308,7 +316,15 @@ impl Simulator {
             phase_setup,
             structure_mass_kg,
             y0,
+            step_limit: RUN_STEP_LIMIT,
         }
+    }
+
+    /// The simulator with at most `steps` integration steps per run (a
+    /// caller that knows what a run should cost cuts runaways off sooner).
+    pub fn with_step_limit(mut self, steps: usize) -> Simulator {
+        self.step_limit = steps;
+        self
     }
 
     /// The problem this simulator was built from.
@@ -333,6 +349,8 @@ impl Simulator {
             status: RunStatus::Completed,
             phases: Vec::with_capacity(self.problem.phases.len()),
             trajectory: Vec::new(),
+            record_stride: 1,
+            since_recorded: 0,
             evaluations: 0,
             initial_speed_mps: Vector3::new(self.y0[3], self.y0[4], self.y0[5]).norm(),
         };

@@ -25,6 +25,9 @@ pub struct Elements {
     pub energy_jpkg: f64,
 }
 
+/// Angular momentum below this fraction of r·v: a radial path.
+const RADIAL: f64 = 1e-10;
+
 fn wrap_2pi(a: f64) -> f64 {
     let t = a.rem_euclid(std::f64::consts::TAU);
     if t.is_finite() { t } else { 0.0 }
@@ -41,7 +44,15 @@ pub fn elements(r: &Vector3<f64>, v: &Vector3<f64>, mu: f64) -> Elements {
     let e = e_vec.norm();
     let a = -mu / (2.0 * energy);
     let p = hn * hn / mu;
-    let inc = (h.z / hn).clamp(-1.0, 1.0).acos();
+    // A radial path (straight up or down) has no orbit plane: its
+    // inclination, node, argument of perigee and true anomaly are undefined
+    // (NaN); its semi-major axis, eccentricity (1), apsides and energy are.
+    let radial = hn <= RADIAL * rn * v.norm();
+    let inc = if radial {
+        f64::NAN
+    } else {
+        (h.z / hn).clamp(-1.0, 1.0).acos()
+    };
     let node = Vector3::new(-h.y, h.x, 0.0);
     let nn = node.norm();
     let raan = if nn > 1e-12 * hn {
@@ -66,16 +77,20 @@ pub fn elements(r: &Vector3<f64>, v: &Vector3<f64>, mu: f64) -> Elements {
     let rp = p / (1.0 + e);
     let ra = if e < 1.0 {
         p / (1.0 - e)
+    } else if energy < 0.0 {
+        // Bound with e = 1 to rounding (radial): the apsides still sum to 2a.
+        2.0 * a - rp
     } else {
         f64::INFINITY
     };
+    let plane = |x: f64| if radial { f64::NAN } else { x };
     Elements {
         semi_major_axis_m: a,
         eccentricity: e,
         inclination_rad: inc,
-        raan_rad: raan,
-        argument_of_perigee_rad: argp,
-        true_anomaly_rad: nu,
+        raan_rad: plane(raan),
+        argument_of_perigee_rad: plane(argp),
+        true_anomaly_rad: plane(nu),
         apoapsis_radius_m: ra,
         periapsis_radius_m: rp,
         energy_jpkg: energy,
@@ -103,6 +118,9 @@ pub fn impact(
     }
     let h = r.cross(v);
     let hn = h.norm();
+    if hn <= RADIAL * rn * v.norm() {
+        return radial_impact(r, v, mu, surface_radius(r));
+    }
     let e_vec = v.cross(&h) / mu - r / rn;
     let e = e_vec.norm();
     if e.is_nan() || e >= 1.0 || hn == 0.0 || e < 1e-12 {
@@ -155,6 +173,36 @@ pub fn impact(
     Some((pos, tof.max(0.0)))
 }
 
+/// [`impact`] of a radial path from `r` (above the surface radius `big_r`
+/// along it): a bound one comes straight back down. On the radial ellipse
+/// r = a(1 − cos E), t = √(a³/μ)(E − sin E), E from 0 to 2π.
+fn radial_impact(
+    r: &Vector3<f64>,
+    v: &Vector3<f64>,
+    mu: f64,
+    big_r: f64,
+) -> Option<(Vector3<f64>, f64)> {
+    use std::f64::consts::TAU;
+    let rn = r.norm();
+    let energy = 0.5 * v.norm_squared() - mu / rn;
+    if energy.is_nan() || energy >= 0.0 {
+        return None; // it escapes
+    }
+    let a = -mu / (2.0 * energy);
+    if big_r >= 2.0 * a {
+        return Some((*r, 0.0)); // its apoapsis is below the surface
+    }
+    let ecc = |x: f64| (1.0 - x / a).clamp(-1.0, 1.0).acos();
+    let e0 = if v.dot(r) >= 0.0 {
+        ecc(rn)
+    } else {
+        TAU - ecc(rn)
+    };
+    let e_i = TAU - ecc(big_r);
+    let t = |e: f64| (a * a * a / mu).sqrt() * (e - e.sin());
+    Some((r * (big_r / rn), (t(e_i) - t(e0)).max(0.0)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -199,6 +247,47 @@ mod tests {
         );
         let below = Vector3::new(big_r - 10.0, 0.0, 0.0);
         assert_eq!(impact(&below, &v0, mu, |_| big_r), Some((below, 0.0)));
+    }
+
+    #[test]
+    fn a_radial_path_has_apsides_and_an_impact_but_no_plane() {
+        // Straight up at 2 km/s from 6,400 km: energy fixes a; the rise and
+        // fall take what an RK4 integration of the radial motion takes.
+        let mu: f64 = 3.986004418e14;
+        let (r0, v0) = (6.4e6, 2000.0);
+        let r = Vector3::new(0.6, 0.0, 0.8) * r0;
+        let v = Vector3::new(0.6, 0.0, 0.8) * v0;
+        let el = elements(&r, &v, mu);
+        let a = -mu / (2.0 * (0.5 * v0 * v0 - mu / r0));
+        assert!((el.semi_major_axis_m - a).abs() < 1e-6 * a);
+        assert!((el.eccentricity - 1.0).abs() < 1e-9);
+        assert!((el.apoapsis_radius_m - 2.0 * a).abs() < 1e-6 * a);
+        assert!(el.periapsis_radius_m.abs() < 1.0);
+        for x in [
+            el.inclination_rad,
+            el.raan_rad,
+            el.argument_of_perigee_rad,
+            el.true_anomaly_rad,
+        ] {
+            assert!(x.is_nan());
+        }
+        // (The surface a metre below the start.)
+        let (pos, tof) = impact(&r, &v, mu, |_| r0 - 1.0).unwrap();
+        assert!((pos - r * ((r0 - 1.0) / r0)).norm() < 1e-6);
+        let (mut x, mut u, mut t, dt) = (r0, v0, 0.0, 0.01);
+        while !(x < r0 - 1.0 && u < 0.0) {
+            let f = |x: f64| -mu / (x * x);
+            let (k1x, k1u) = (u, f(x));
+            let (k2x, k2u) = (u + 0.5 * dt * k1u, f(x + 0.5 * dt * k1x));
+            let (k3x, k3u) = (u + 0.5 * dt * k2u, f(x + 0.5 * dt * k2x));
+            let (k4x, k4u) = (u + dt * k3u, f(x + dt * k3x));
+            x += dt / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
+            u += dt / 6.0 * (k1u + 2.0 * k2u + 2.0 * k3u + k4u);
+            t += dt;
+        }
+        assert!((t - tof).abs() < 0.02, "{t} vs {tof}");
+        // Fast enough to escape: no impact.
+        assert!(impact(&r, &(v * 6.0), mu, |_| r0 - 1.0).is_none());
     }
 
     #[test]

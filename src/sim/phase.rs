@@ -14,14 +14,18 @@ use super::{
 use crate::problem::{Direction, InitialVelocity, Integrator, Phase};
 use crate::state::Var;
 
-/// Safety net against runaway phases.
-const MAX_STEPS_PER_PHASE: usize = 5_000_000;
 /// Altitude within which a vehicle counts as standing on the ground.
 const GROUND_TOLERANCE_M: f64 = 1e-3;
-/// Safety limit on located mode switches per phase: a located switch costs
+/// Safety limit on located mode switches per phase, beyond
+/// [`SWITCHES_PER_BREAKPOINT`] per table breakpoint: a located switch costs
 /// some forty derivative evaluations, so this bounds a chattering phase to
 /// about a second instead of the step limit's minutes.
 const MAX_SWITCHES_PER_PHASE: usize = 20_000;
+/// Switches a phase may locate per breakpoint of its tables on top of
+/// [`MAX_SWITCHES_PER_PHASE`]: a dense table (tens of thousands of Mach
+/// points) is crossed once per point and flies; chattering is one
+/// breakpoint crossed back and forth without end.
+const SWITCHES_PER_BREAKPOINT: usize = 4;
 
 impl Simulator {
     /// The phase's events; time-like targets are converted to absolute time.
@@ -182,6 +186,10 @@ struct PhaseRunner<'s, 'r> {
     recheck: Vec<Ev>,
     h_next: f64,
     steps: usize,
+    /// Steps this phase may take: the run's limit less the earlier phases'.
+    step_budget: usize,
+    /// Mode switches this phase may locate.
+    switch_limit: usize,
     switches: usize,
     /// Index of the next RK4 grid point t0 + k·step.
     grid_k: u64,
@@ -243,7 +251,7 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
         }
         sim.check(&phase.name, &cur)?;
         if opts.record {
-            run.trajectory.push(TrajectoryPoint {
+            run.record(TrajectoryPoint {
                 phase: pi,
                 values: cur.ctx.snapshot(&sim.env),
             });
@@ -252,6 +260,11 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
         let g_cur = evs.iter().map(|e| sim.g(e, &cur)).collect();
         let axes = ph.segments.len();
         let correct = phase.locate_switches && matches!(ph.integrator, Integrator::Rk4);
+        let switch_limit = MAX_SWITCHES_PER_PHASE
+            + SWITCHES_PER_BREAKPOINT * ph.axes.iter().map(|a| a.breakpoints.len()).sum::<usize>();
+        let step_budget = sim
+            .step_limit
+            .saturating_sub(run.phases.iter().map(|p| p.steps).sum());
         Ok(PhaseRunner {
             sim,
             pi,
@@ -269,6 +282,8 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             recheck: Vec::with_capacity(axes + 1),
             h_next: phase.step_s,
             steps: 0,
+            step_budget,
+            switch_limit,
             switches: 0,
             grid_k: 1,
             correct,
@@ -365,14 +380,26 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
         )
     }
 
-    /// Records `p` when recording (`cur` when `p` is None).
+    /// Records `p` when recording (`cur`, a plain step, at the run's
+    /// stride, when `p` is None; located points always).
     fn record_point(&mut self, p: Option<&Point>) {
-        if self.record {
-            let p = p.unwrap_or(&self.cur);
-            self.run.trajectory.push(TrajectoryPoint {
-                phase: self.pi,
-                values: p.ctx.snapshot(&self.sim.env),
-            });
+        if !self.record || (p.is_none() && !self.run.wants_step()) {
+            return;
+        }
+        let stride = self.run.record_stride;
+        let p = p.unwrap_or(&self.cur);
+        self.run.record(TrajectoryPoint {
+            phase: self.pi,
+            values: p.ctx.snapshot(&self.sim.env),
+        });
+        if self.run.record_stride != stride {
+            self.warnings.push(format!(
+                "phase '{}': the recorded trajectory reached {} points at t = {:.3} s; from there it keeps one step in {}",
+                self.phase.name,
+                super::RECORD_LIMIT,
+                p.t,
+                self.run.record_stride
+            ));
         }
     }
 
@@ -417,13 +444,14 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
     #[inline(always)]
     fn pass(&mut self) -> Result<Option<(EndReason, Point)>, SimError> {
         self.steps += 1;
-        if self.steps > MAX_STEPS_PER_PHASE {
+        if self.steps > self.step_budget {
             return Err(SimError::TooManySteps {
                 phase: self.phase.name.clone(),
-                limit: MAX_STEPS_PER_PHASE,
+                limit: self.sim.step_limit,
+                time_s: self.cur.t,
             });
         }
-        let (h, t_land) = self.step_length();
+        let (h, t_land) = self.step_length()?;
         let (h_used, h_suggest) = self.sim.step_into(
             &self.ph,
             &self.cur,
@@ -461,14 +489,32 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
     /// it, so switches that appear or vanish with the inputs do not shift
     /// every later step.
     #[inline(always)]
-    fn step_length(&mut self) -> (f64, Option<f64>) {
+    fn step_length(&mut self) -> Result<(f64, Option<f64>), SimError> {
         let step_s = self.phase.step_s;
         let mut h = self.h_next;
         if matches!(self.ph.integrator, Integrator::Rk4) {
-            while self.t0 + self.grid_k as f64 * step_s - self.cur.t <= 1e-12 * step_s {
+            // From the grid index at the current time: counting up from the
+            // last one spins forever where the step is below the time's
+            // rounding.
+            let k_now = ((self.cur.t - self.t0) / step_s).floor();
+            if k_now.is_finite() && k_now > self.grid_k as f64 {
+                self.grid_k = k_now as u64;
+            }
+            for _ in 0..3 {
+                if self.t0 + self.grid_k as f64 * step_s - self.cur.t > 1e-12 * step_s {
+                    break;
+                }
                 self.grid_k += 1;
             }
             h = self.t0 + self.grid_k as f64 * step_s - self.cur.t;
+        }
+        // A step that cannot move the time on is a step too short for it.
+        if h.is_nan() || self.cur.t + h <= self.cur.t {
+            return Err(SimError::StepTooSmall {
+                phase: self.phase.name.clone(),
+                time_s: self.cur.t,
+                step_s: h,
+            });
         }
         let mut t_land = None;
         for e in &self.evs {
@@ -477,7 +523,7 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
                 t_land = Some(e.target);
             }
         }
-        (h, t_land)
+        Ok((h, t_land))
     }
 
     /// An axis that starts its phase exactly on a breakpoint (α = 0 at
@@ -547,7 +593,13 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             }));
         for (e, g0, g0_flown) in candidates {
             let g1 = sim.g(e, next);
-            if !crossed(g0, g1, e.dir) || (e.kind == EvKind::Impact && g1 >= g0_flown) {
+            // On the ground, the altitude's rounding (some 1e-9 m at the
+            // Earth's radius) exceeds the climb of a short first step:
+            // a vehicle that moves up has not hit the ground, whatever the
+            // last digits of its altitude say.
+            let rising =
+                g0_flown.abs() <= GROUND_TOLERANCE_M && next.ctx.v_rel.dot(&next.ctx.r) > 0.0;
+            if !crossed(g0, g1, e.dir) || (e.kind == EvKind::Impact && (g1 >= g0_flown || rising)) {
                 continue;
             }
             if is_time(e.var) && !matches!(e.kind, EvKind::Segment(_)) {
@@ -699,13 +751,15 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
         } else if let Some(split) = self.split.take() {
             sim.apply_split_correction(&self.ph, &self.ph_l, &split, &mut p, self.run);
         }
+        // A located point is a state flown on (or ended at) like any other.
+        sim.check(&self.phase.name, &p)?;
         self.record_point(Some(&p));
         if switch {
             self.switches += 1;
-            if self.switches > MAX_SWITCHES_PER_PHASE {
+            if self.switches > self.switch_limit {
                 return Err(SimError::TooManySwitches {
                     phase: self.phase.name.clone(),
-                    limit: MAX_SWITCHES_PER_PHASE,
+                    limit: self.switch_limit,
                     time_s: p.t,
                 });
             }

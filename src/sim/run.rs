@@ -53,13 +53,17 @@ pub enum SimError {
         /// The step reached.
         step_s: f64,
     },
-    /// A phase needed more steps than the safety limit.
-    #[error("more than {limit} integration steps in phase '{phase}'")]
+    /// A run needed more integration steps than its limit.
+    #[error(
+        "the run needed more than {limit} integration steps (phase '{phase}', t = {time_s:.3} s): the phase's step_s is too short for its length, or it never reaches its end condition"
+    )]
     TooManySteps {
         /// Phase name.
         phase: String,
-        /// The step limit.
+        /// The run's step limit.
         limit: usize,
+        /// Where the limit was reached.
+        time_s: f64,
     },
     /// A bilinear-tangent pitch whose denominator c + d·t reached zero: the
     /// commanded attitude flips by 180°.
@@ -264,15 +268,61 @@ pub struct Run {
     pub status: RunStatus,
     /// The phases flown, in order.
     pub phases: Vec<PhaseOutcome>,
-    /// Empty unless recording was asked for.
+    /// Empty unless recording was asked for. Every step up to
+    /// [`RECORD_LIMIT`] points; past that every other one is dropped (the
+    /// phases' first and last points kept) and later steps are recorded
+    /// at twice the stride, so that memory stays bounded however long the
+    /// run.
     pub trajectory: Vec<TrajectoryPoint>,
+    /// Steps per recorded point now (1 until the limit was first reached).
+    pub record_stride: usize,
+    /// Steps offered for recording since the last one kept.
+    pub(crate) since_recorded: usize,
     /// Derivative evaluations used.
     pub evaluations: usize,
     /// The inertial speed at the start of the flight.
     pub initial_speed_mps: f64,
 }
 
+/// Recorded points a run keeps at most (some 100 MB of snapshots).
+pub const RECORD_LIMIT: usize = 65_536;
+
 impl Run {
+    /// Whether the next step offered is to be recorded (at the stride).
+    pub(crate) fn wants_step(&mut self) -> bool {
+        self.since_recorded += 1;
+        if self.since_recorded >= self.record_stride {
+            self.since_recorded = 0;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Appends a recorded point, thinning the trajectory first when it is
+    /// full: every other point goes, each phase's first and last stay, and
+    /// the stride doubles.
+    pub(crate) fn record(&mut self, point: TrajectoryPoint) {
+        if self.trajectory.len() >= RECORD_LIMIT {
+            let n = self.trajectory.len();
+            let mut write = 0;
+            let mut prev_phase = usize::MAX;
+            for read in 0..n {
+                let phase = self.trajectory[read].phase;
+                let first = phase != prev_phase;
+                let last = read + 1 == n || self.trajectory[read + 1].phase != phase;
+                prev_phase = phase;
+                if read % 2 == 0 || first || last {
+                    self.trajectory.swap(write, read);
+                    write += 1;
+                }
+            }
+            self.trajectory.truncate(write);
+            self.record_stride *= 2;
+        }
+        self.trajectory.push(point);
+    }
+
     /// The Δv budget at the end of the run: (ideal, [gravity, drag,
     /// steering, back-pressure losses], the gain in inertial speed).
     pub fn delta_v_budget(&self) -> Option<(f64, [f64; 4], f64)> {

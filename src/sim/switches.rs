@@ -10,9 +10,16 @@
 use super::ctx::{ACCELERATION_LIMIT, DYNAMIC_PRESSURE_LIMIT, PhaseRt, THROTTLE_CLAMP, Y};
 use super::events::{Ev, EvKind, Parabola, peak_search};
 use super::{Point, Run, Simulator};
-use crate::models::aero::{Axis, segment};
+use crate::models::aero::{Axis, LIVE, segment};
 use crate::problem::Direction;
 use crate::state::Var;
+
+/// An axis with more breakpoints than this is looked up where it stands
+/// rather than held and its crossings located: a dense table (a Mach
+/// point every 0.001) is crossed many times in one step, and locating each
+/// crossing costs some forty derivative evaluations and, piece by piece,
+/// accuracy; at that density the table is as smooth as its data.
+pub(super) const DENSE_AXIS_POINTS: usize = 1000;
 
 /// The table axes watched for segment switches (each distinct axis once),
 /// with their index and held segment.
@@ -20,7 +27,8 @@ pub(super) fn watched_axes<'a>(
     ph: &'a PhaseRt,
 ) -> impl Iterator<Item = (usize, (&'a usize, &'a Axis))> {
     let axes = ph.segments.iter().zip(ph.axes.iter());
-    axes.enumerate().filter(|(k, _)| ph.axis_primary[*k] == *k)
+    axes.enumerate()
+        .filter(|(k, (seg, _))| ph.axis_primary[*k] == *k && **seg != LIVE)
 }
 
 /// The time and table-axis values of the point before the current one
@@ -110,6 +118,10 @@ impl Simulator {
     pub(super) fn set_modes(&self, ph: &mut PhaseRt, p: &Point) {
         for (seg, axis) in ph.segments.iter_mut().zip(ph.axes.iter()) {
             let xs = &axis.breakpoints;
+            if xs.len() > DENSE_AXIS_POINTS {
+                *seg = LIVE;
+                continue;
+            }
             let x = p.ctx.axis_value(axis.var, &self.env);
             // A located crossing usually lands exactly on the breakpoint: a tie
             // means the held segment is being left across that breakpoint.
