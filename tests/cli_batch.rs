@@ -442,3 +442,55 @@ fn an_invalid_case_is_written_with_the_status_the_guide_names() {
         "the guide names the status"
     );
 }
+
+#[test]
+fn csv_errors_count_comment_and_blank_lines_and_a_sweep_is_no_column() {
+    let run = |args: &[&str]| {
+        let o = post_opt()
+            .arg("batch")
+            .arg(common::repo("docs/example.toml"))
+            .args(args)
+            .arg("--quiet")
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let csv = |name: &str, text: &str| {
+        let p = tmp(name);
+        std::fs::write(&p, text).unwrap();
+        p.display().to_string()
+    };
+    // The header on line 3, the bad cell on line 6 of the file.
+    let cell = csv(
+        "commented.csv",
+        "# azimuths\n\nlaunch.azimuth_deg\n90\n# the next row is wrong\nninety\n",
+    );
+    let e = run(&["--cases", &cell]);
+    assert!(
+        e.contains("commented.csv:6:1: launch.azimuth_deg: row 2, column 1: 'ninety'"),
+        "{e}"
+    );
+    let header = csv(
+        "late_header.csv",
+        "# paths\n\nlaunch.azimuth_deg,launch.azimut\n90,1\n",
+    );
+    let e = run(&["--cases", &header]);
+    assert!(
+        e.contains("late_header.csv:3:2: launch.azimut: column 2 names no problem path"),
+        "{e}"
+    );
+    // A sweep is an argument: named as given, with no column or line.
+    let e = run(&["--sweep", "launch.azimut=80:100:3"]);
+    assert_eq!(
+        e.trim(),
+        "error: --sweep: launch.azimut=80:100:3: 'launch.azimut' is not a problem path: launch has no numeric field 'azimut'"
+    );
+    // A cases file times a sweep: each column named where it was given.
+    let good = csv("good.csv", "# one row\nlaunch.azimuth_deg\n90\n");
+    let e = run(&["--cases", &good, "--sweep", "launch.azimut=80:100:3"]);
+    assert!(
+        e.contains("error: --sweep: launch.azimut=80:100:3: 'launch.azimut' is not"),
+        "{e}"
+    );
+}

@@ -6,6 +6,47 @@ use std::path::Path;
 
 use crate::problem::error::{InputError, Location};
 
+/// The most cases a batch takes. The table is held in memory (a row per
+/// case, and per case the bookkeeping of a run), so a grid is counted before
+/// it is built: `--sweep a=0:1:1000000000` is refused at once instead of
+/// filling the memory with no output.
+pub const MAX_CASES: usize = 1_000_000;
+
+/// Where a column of the table was given, for errors that point there.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Origin {
+    /// A column of a CSV file's header (1-based line and column).
+    Csv {
+        /// The file.
+        path: String,
+        /// The header's line.
+        line: usize,
+        /// The column.
+        column: usize,
+    },
+    /// A `--sweep PATH=START:STOP:COUNT` argument (as given).
+    Sweep(String),
+}
+
+impl Origin {
+    /// An error about this column: its file, line and column, or its
+    /// `--sweep` argument.
+    pub fn error(&self, key: &str, message: String) -> InputError {
+        match self {
+            Origin::Csv { path, line, column } => InputError::Invalid {
+                path: path.clone(),
+                at: Location {
+                    line: *line,
+                    column: *column,
+                },
+                key: key.to_string(),
+                message,
+            },
+            Origin::Sweep(spec) => sweep_error(spec, message),
+        }
+    }
+}
+
 /// Cases: `rows[i][j]` is the value of `columns[j]` in case `i`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Cases {
@@ -13,8 +54,21 @@ pub struct Cases {
     pub source: String,
     /// Problem paths, one per column.
     pub columns: Vec<String>,
+    /// Where each column was given, in column order.
+    pub origins: Vec<Origin>,
     /// One row of values per case, in column order.
     pub rows: Vec<Vec<f64>>,
+}
+
+/// Too many cases: the error names `--sweep` (a grid) or the cases file.
+fn too_many(source: &str, count: Option<usize>) -> InputError {
+    let count = count.map_or(format!("more than {MAX_CASES}"), |c| c.to_string());
+    InputError::Missing {
+        path: source.to_string(),
+        message: format!(
+            "{count} cases: a batch takes at most {MAX_CASES}; split it (smaller --sweep COUNTs, or several runs)"
+        ),
+    }
 }
 
 impl Cases {
@@ -29,38 +83,54 @@ impl Cases {
         Cases::parse_csv(&name, &text)
     }
 
-    /// Parses CSV text (`name` is used in errors).
+    /// Parses CSV text (`name` is used in errors). Lines are numbered as in
+    /// the file, comments and blank lines counted: the csv reader's own
+    /// count skips them, so each line is split on its own here (a quoted
+    /// cell cannot span lines, which no path or number needs).
     pub fn parse_csv(name: &str, text: &str) -> Result<Cases, InputError> {
-        let invalid = |line: u64, column: usize, key: &str, message: String| InputError::Invalid {
-            path: name.to_string(),
-            at: Location {
-                line: line as usize,
-                column,
-            },
-            key: key.to_string(),
-            message,
-        };
-        let mut reader = csv::ReaderBuilder::new()
-            .comment(Some(b'#'))
-            .trim(csv::Trim::All)
-            .flexible(true)
-            .from_reader(text.as_bytes());
-        let header_line = reader.position().line();
-        let headers = reader.headers().map_err(|e| InputError::Syntax {
-            path: name.to_string(),
-            at: Location::default(),
-            message: e.to_string(),
-        })?;
-        let columns: Vec<String> = headers.iter().map(str::to_string).collect();
-        if columns.iter().all(String::is_empty) {
-            return Err(InputError::Missing {
+        let invalid =
+            |line: usize, column: usize, key: &str, message: String| InputError::Invalid {
                 path: name.to_string(),
-                message:
-                    "empty cases file: expected a header of problem paths, then one row per case"
-                        .into(),
-            });
+                at: Location { line, column },
+                key: key.to_string(),
+                message,
+            };
+        let split = |line_no: usize, line: &str| -> Result<Vec<String>, InputError> {
+            let mut reader = csv::ReaderBuilder::new()
+                .has_headers(false)
+                .trim(csv::Trim::All)
+                .flexible(true)
+                .from_reader(line.as_bytes());
+            match reader.records().next() {
+                None => Ok(Vec::new()),
+                Some(Ok(r)) => Ok(r.iter().map(str::to_string).collect()),
+                Some(Err(e)) => Err(InputError::Syntax {
+                    path: name.to_string(),
+                    at: Location {
+                        line: line_no,
+                        column: 1,
+                    },
+                    message: e.to_string(),
+                }),
+            }
+        };
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .map(|(k, l)| (k + 1, l))
+            .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+        let empty = || InputError::Missing {
+            path: name.to_string(),
+            message: "empty cases file: expected a header of problem paths, then one row per case"
+                .into(),
+        };
+        let Some((header_line, header)) = lines.next() else {
+            return Err(empty());
+        };
+        let columns = split(header_line, header)?;
+        if columns.iter().all(String::is_empty) {
+            return Err(empty());
         }
-        let header_line = header_line.max(1);
         for (j, c) in columns.iter().enumerate() {
             if c.is_empty() {
                 return Err(invalid(
@@ -80,20 +150,12 @@ impl Cases {
             }
         }
         let mut rows = Vec::new();
-        for record in reader.records() {
-            let record = record.map_err(|e| InputError::Syntax {
-                path: name.to_string(),
-                at: e
-                    .position()
-                    .map(|p| Location {
-                        line: p.line() as usize,
-                        column: 1,
-                    })
-                    .unwrap_or_default(),
-                message: e.to_string(),
-            })?;
-            let line = record.position().map_or(0, |p| p.line());
+        for (line, text) in lines {
+            let record = split(line, text)?;
             let row_no = rows.len() + 1;
+            if row_no > MAX_CASES {
+                return Err(too_many(name, None));
+            }
             if record.len() != columns.len() {
                 return Err(invalid(
                     line,
@@ -133,6 +195,13 @@ impl Cases {
         }
         Ok(Cases {
             source: name.to_string(),
+            origins: (0..columns.len())
+                .map(|j| Origin::Csv {
+                    path: name.to_string(),
+                    line: header_line,
+                    column: j + 1,
+                })
+                .collect(),
             columns,
             rows,
         })
@@ -140,17 +209,30 @@ impl Cases {
 
     /// Parses `PATH=START:STOP:COUNT` sweeps into a grid (first sweep outermost).
     pub fn from_sweeps(specs: &[String]) -> Result<Cases, InputError> {
+        let mut sweeps: Vec<(String, Vec<f64>)> = Vec::new();
+        for spec in specs {
+            let (path, values) = parse_sweep(spec)?;
+            if sweeps.iter().any(|(p, _)| *p == path) {
+                return Err(sweep_error(spec, format!("'{path}' is swept twice")));
+            }
+            sweeps.push((path, values));
+        }
+        // Counted before anything is built: a grid too large is refused at once.
+        let count = sweeps
+            .iter()
+            .try_fold(1usize, |n, (_, v)| n.checked_mul(v.len()));
+        if count.is_none_or(|c| c > MAX_CASES) {
+            return Err(too_many("--sweep", count));
+        }
         let mut cases = Cases {
             source: "--sweep".into(),
             columns: Vec::new(),
+            origins: Vec::new(),
             rows: vec![Vec::new()],
         };
-        for spec in specs {
-            let (path, values) = parse_sweep(spec)?;
-            if cases.columns.contains(&path) {
-                return Err(sweep_error(spec, format!("'{path}' is swept twice")));
-            }
+        for ((path, values), spec) in sweeps.into_iter().zip(specs) {
             cases.columns.push(path);
+            cases.origins.push(Origin::Sweep(spec.clone()));
             cases.rows = cases
                 .rows
                 .iter()
@@ -168,14 +250,21 @@ impl Cases {
 
     /// Every case of `self` combined with every case of `other` (`self` outermost).
     pub fn product(&self, other: &Cases) -> Result<Cases, InputError> {
+        let source = format!("{} and {}", self.source, other.source);
         if let Some(c) = other.columns.iter().find(|c| self.columns.contains(c)) {
             return Err(InputError::Missing {
                 path: "--sweep".into(),
                 message: format!("'{c}' is both a column of the cases file and swept"),
             });
         }
+        let count = self.len().checked_mul(other.len());
+        if count.is_none_or(|c| c > MAX_CASES) {
+            return Err(too_many(&source, count));
+        }
         let mut columns = self.columns.clone();
         columns.extend(other.columns.iter().cloned());
+        let mut origins = self.origins.clone();
+        origins.extend(other.origins.iter().cloned());
         let rows = self
             .rows
             .iter()
@@ -188,8 +277,9 @@ impl Cases {
             })
             .collect();
         Ok(Cases {
-            source: format!("{} and {}", self.source, other.source),
+            source,
             columns,
+            origins,
             rows,
         })
     }
@@ -279,6 +369,13 @@ fn parse_sweep(spec: &str) -> Result<(String, Vec<f64>), InputError> {
         count.parse().ok().filter(|c| *c >= 1).ok_or_else(|| {
             sweep_error(spec, format!("COUNT '{count}' is not a whole number >= 1"))
         })?;
+    // The values are built next: a COUNT beyond any batch is refused first.
+    if count > MAX_CASES {
+        return Err(sweep_error(
+            spec,
+            format!("COUNT {count} is more than the {MAX_CASES} cases a batch takes"),
+        ));
+    }
     if count == 1 && start != stop {
         return Err(sweep_error(
             spec,

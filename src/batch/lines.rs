@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::problem::error::{InputError, Location};
 use crate::report::json_number;
@@ -108,6 +108,13 @@ pub fn read_lines(path: &Path) -> Result<(Vec<CaseLine>, usize), InputError> {
     Ok((lines, valid))
 }
 
+/// The 1-based number of the line at byte `valid` of the file, when the file
+/// goes on past it: the torn line [`read_lines`] left out.
+pub fn torn_line(path: &Path, valid: usize) -> Option<usize> {
+    let bytes = std::fs::read(path).ok()?;
+    (bytes.len() > valid).then(|| bytes[..valid].iter().filter(|b| **b == b'\n').count() + 1)
+}
+
 /// Joins shard outputs into one file ordered by case, checking that they are
 /// of one batch and that every case is there exactly once. Returns the number
 /// of cases.
@@ -116,6 +123,23 @@ pub fn merge(inputs: &[&Path], out: &Path) -> Result<usize, InputError> {
         path: path.display().to_string(),
         message,
     };
+    // Checked before anything is read: --out one of the inputs would lose
+    // it, and an existing output is never overwritten (as in batch).
+    let target = output_target(out)?;
+    let real_out = std::fs::canonicalize(&target).ok();
+    if let Some(input) = inputs
+        .iter()
+        .find(|p| real_out.is_some() && std::fs::canonicalize(p).ok() == real_out)
+    {
+        return Err(bad(
+            out,
+            format!(
+                "--out is the input {}: merging into an input would overwrite it; give a new file",
+                input.display()
+            ),
+        ));
+    }
+    refuse_existing(out, "remove it first (merge never overwrites a file)")?;
     let mut by_case: BTreeMap<usize, (CaseLine, &Path)> = BTreeMap::new();
     let mut batch: Option<(String, usize, &Path)> = None;
     for path in inputs {
@@ -186,28 +210,142 @@ pub fn merge(inputs: &[&Path], out: &Path) -> Result<usize, InputError> {
         ));
     }
     let lines: Vec<&CaseLine> = by_case.values().map(|(l, _)| l).collect();
-    write_sorted(&lines, out)?;
+    write_sorted(&lines, &target)?;
     Ok(total)
 }
 
-/// Writes lines (already ordered) to `out` atomically (a temporary file renamed).
-pub(crate) fn write_sorted(lines: &[&CaseLine], out: &Path) -> Result<(), InputError> {
-    let io = |e: std::io::Error| InputError::Io {
-        path: out.display().to_string(),
-        message: e.to_string(),
-    };
+/// The temporary file [`write_sorted`] writes before renaming it over `out`.
+fn temporary(out: &Path) -> PathBuf {
     let mut tmp = out.as_os_str().to_owned();
     tmp.push(".tmp");
-    let tmp = std::path::PathBuf::from(tmp);
-    {
-        let mut f = std::io::BufWriter::new(std::fs::File::create(&tmp).map_err(io)?);
-        for l in lines {
-            f.write_all(l.text.as_bytes()).map_err(io)?;
-            f.write_all(b"\n").map_err(io)?;
+    PathBuf::from(tmp)
+}
+
+/// The file an output given as `out` (the `--out` of batch or merge) is
+/// written to, checked before any work starts. A symlink is followed to its
+/// target, so that the rename at the end replaces the target and the link
+/// stays. A path that exists and is not a regular file (a device such as
+/// /dev/null, a FIFO, a directory) is refused: the rename would replace it
+/// with a file, and a FIFO would block. A stale `OUT.tmp` (left by a kill)
+/// is removed if it is a file; anything else there is not ours to delete
+/// and is refused, naming it.
+pub fn output_target(out: &Path) -> Result<PathBuf, InputError> {
+    let name = out.display().to_string();
+    let refuse = |path: &Path, message: String| InputError::Missing {
+        path: path.display().to_string(),
+        message,
+    };
+    let mut target = out.to_path_buf();
+    // Each link followed by hand: a dangling one names a file still to be made.
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&target) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let link = std::fs::read_link(&target).map_err(|e| InputError::Io {
+                    path: name.clone(),
+                    message: e.to_string(),
+                })?;
+                target = match target.parent() {
+                    Some(dir) => dir.join(link),
+                    None => link,
+                };
+            }
+            _ => break,
         }
-        f.flush().map_err(io)?;
     }
-    std::fs::rename(&tmp, out).map_err(io)
+    match std::fs::symlink_metadata(&target) {
+        Ok(m) if m.file_type().is_symlink() => {
+            return Err(refuse(
+                out,
+                "--out: too many levels of symbolic links".into(),
+            ));
+        }
+        Ok(m) if !m.is_file() => {
+            let what = kind_of(&m);
+            let via = if target != out {
+                format!(" (the link's target {})", target.display())
+            } else {
+                String::new()
+            };
+            return Err(refuse(
+                out,
+                format!(
+                    "--out is {what}{via}, not a regular file: the output is written to a temporary file renamed over it at the end; give a file"
+                ),
+            ));
+        }
+        _ => {}
+    }
+    let tmp = temporary(&target);
+    match std::fs::symlink_metadata(&tmp) {
+        Ok(m) if m.is_file() => std::fs::remove_file(&tmp).map_err(|e| InputError::Io {
+            path: tmp.display().to_string(),
+            message: format!("cannot remove this stale temporary file: {e}"),
+        })?,
+        Ok(m) => {
+            return Err(refuse(
+                &tmp,
+                format!(
+                    "the temporary path of --out {name} is {}, not a file this program left: remove it or choose another --out",
+                    kind_of(&m)
+                ),
+            ));
+        }
+        Err(_) => {}
+    }
+    Ok(target)
+}
+
+/// What a path that is not a regular file is, for messages.
+fn kind_of(m: &std::fs::Metadata) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    let t = m.file_type();
+    if t.is_dir() {
+        "a directory"
+    } else if t.is_symlink() {
+        "a symbolic link"
+    } else if t.is_fifo() {
+        "a FIFO"
+    } else if t.is_char_device() || t.is_block_device() {
+        "a device"
+    } else if t.is_socket() {
+        "a socket"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// Refuses an output that exists and is not empty: neither batch nor merge
+/// overwrites results (`hint` says what to do instead).
+pub(crate) fn refuse_existing(out: &Path, hint: &str) -> Result<(), InputError> {
+    if std::fs::metadata(out).is_ok_and(|m| m.len() > 0) {
+        return Err(InputError::Missing {
+            path: out.display().to_string(),
+            message: format!("the output file exists: {hint}"),
+        });
+    }
+    Ok(())
+}
+
+/// Writes lines (already ordered) to `out` atomically (a temporary file
+/// renamed); `out` is an [`output_target`].
+pub(crate) fn write_sorted(lines: &[&CaseLine], out: &Path) -> Result<(), InputError> {
+    let tmp = temporary(out);
+    let io = |path: &Path| {
+        let path = path.display().to_string();
+        move |e: std::io::Error| InputError::Io {
+            path,
+            message: e.to_string(),
+        }
+    };
+    {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(&tmp).map_err(io(&tmp))?);
+        for l in lines {
+            f.write_all(l.text.as_bytes()).map_err(io(&tmp))?;
+            f.write_all(b"\n").map_err(io(&tmp))?;
+        }
+        f.flush().map_err(io(&tmp))?;
+    }
+    std::fs::rename(&tmp, out).map_err(io(out))
 }
 
 /// Writes result lines as a CSV table: case, the inputs, status, objective,

@@ -9,6 +9,6 @@ mod cases;
 mod lines;
 mod run;
 
-pub use cases::{Cases, Shard};
-pub use lines::{CaseLine, merge, read_lines, write_csv_table};
-pub use run::{Batch, BatchOptions, Summary};
+pub use cases::{Cases, MAX_CASES, Origin, Shard};
+pub use lines::{CaseLine, merge, output_target, read_lines, torn_line, write_csv_table};
+pub use run::{Batch, BatchOptions, MAX_JOBS, Summary};

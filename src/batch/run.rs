@@ -8,17 +8,24 @@
 
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
 
-use super::cases::{Cases, Shard};
-use super::lines::{CaseLine, read_lines, write_csv_table, write_sorted};
+use super::cases::{Cases, Origin, Shard};
+use super::lines::{
+    CaseLine, output_target, read_lines, refuse_existing, write_csv_table, write_sorted,
+};
 use crate::nlp::{SimNlp, Source, set_path};
 use crate::optim::{self, Method};
 use crate::problem::error::{InputError, Location};
 use crate::problem::file::ProblemFile;
 use crate::report::record::{CaseRecord, FinalState, Inputs, SolveRecord};
+
+/// The most threads `--jobs` may ask for. More threads than cores gain
+/// nothing (results do not depend on the count), and a pool of a hundred
+/// thousand (each with a 64 MiB stack reserved) never finishes starting.
+pub const MAX_JOBS: usize = 1024;
 
 /// A problem file and its cases.
 #[derive(Clone, Debug)]
@@ -92,14 +99,21 @@ impl Batch {
         }
         for (j, col) in cases.columns.iter().enumerate() {
             let mut probe = src.file.clone();
-            set_path(&mut probe, col, cases.rows[0][j]).map_err(|m| InputError::Invalid {
-                path: cases.source.clone(),
-                at: Location {
-                    line: 1,
-                    column: j + 1,
-                },
-                key: col.clone(),
-                message: format!("column {} names no problem path: {m}", j + 1),
+            set_path(&mut probe, col, cases.rows[0][j]).map_err(|m| {
+                match cases.origins.get(j) {
+                    Some(o @ Origin::Csv { .. }) => {
+                        o.error(col, format!("column {} names no problem path: {m}", j + 1))
+                    }
+                    Some(o @ Origin::Sweep(_)) => {
+                        o.error(col, format!("'{col}' is not a problem path: {m}"))
+                    }
+                    None => InputError::Invalid {
+                        path: cases.source.clone(),
+                        at: Location::default(),
+                        key: col.clone(),
+                        message: format!("column {} names no problem path: {m}", j + 1),
+                    },
+                }
             })?;
         }
         let mut h = 0xcbf2_9ce4_8422_2325u64;
@@ -219,7 +233,9 @@ impl Batch {
                 None => roots.push(i),
             }
         }
-        let done = self.resume_state(opts, &selected)?;
+        // The output is checked (and a symlink resolved) before any work.
+        let target = opts.out.as_deref().map(output_target).transpose()?;
+        let done = self.resume_state(opts, target.as_deref())?;
         let out_err = |e: std::io::Error| InputError::Io {
             path: opts
                 .out
@@ -227,7 +243,7 @@ impl Batch {
                 .map_or("stdout".into(), |p| p.display().to_string()),
             message: e.to_string(),
         };
-        let sink: Box<dyn Write + Send> = match &opts.out {
+        let sink: Box<dyn Write + Send> = match &target {
             Some(p) => Box::new(
                 std::fs::OpenOptions::new()
                     .create(true)
@@ -309,13 +325,13 @@ impl Batch {
             }
         }
         drop(shared.sink);
-        let mut lines: Vec<CaseLine> = match &opts.out {
+        let mut lines: Vec<CaseLine> = match &target {
             Some(p) => read_lines(p)?.0,
             None => shared.kept,
         };
         lines.sort_by_key(|l| l.case());
         let refs: Vec<&CaseLine> = lines.iter().collect();
-        if let Some(p) = &opts.out {
+        if let Some(p) = &target {
             write_sorted(&refs, p)?;
         }
         if let Some(p) = &opts.csv {
@@ -336,22 +352,15 @@ impl Batch {
     fn resume_state(
         &self,
         opts: &BatchOptions,
-        selected: &[usize],
+        target: Option<&Path>,
     ) -> Result<HashMap<usize, CaseLine>, InputError> {
-        let Some(path) = &opts.out else {
+        let (Some(out), Some(path)) = (&opts.out, target) else {
             return Ok(HashMap::new());
         };
-        let name = path.display().to_string();
+        let name = out.display().to_string();
         let size = std::fs::metadata(path).map_or(0, |m| m.len());
         if !opts.resume {
-            if size > 0 {
-                return Err(InputError::Missing {
-                    path: name,
-                    message:
-                        "the output file exists: add --resume to finish that batch, or remove it"
-                            .into(),
-                });
-            }
+            refuse_existing(out, "add --resume to finish that batch, or remove it")?;
             return Ok(HashMap::new());
         }
         let (lines, valid) = read_lines(path)?;
@@ -367,7 +376,8 @@ impl Batch {
                     "case {case} was written by another batch (a different problem file, cases, method or warm start): not resumable"
                 )));
             }
-            if !selected.contains(&case) {
+            // The shard's rule, not a search of the selection (a million cases).
+            if case >= self.cases.len() || opts.shard.is_some_and(|s| !s.contains(case)) {
                 return Err(wrong(format!("case {case} is not in this shard")));
             }
             if done.contains_key(&case) {

@@ -29,8 +29,16 @@ pub fn run(
     opts: BatchOptions,
 ) -> Result<Exit, CliError> {
     let usage = |message: &str| CliError::Usage(message.to_string());
-    if opts.jobs == Some(0) {
-        return Err(usage("--jobs must be at least 1"));
+    match opts.jobs {
+        Some(0) => return Err(usage("--jobs must be at least 1")),
+        Some(j) if j > batch::MAX_JOBS => {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            return Err(CliError::Usage(format!(
+                "--jobs {j}: at most {} threads (this machine has {cores} cores; more gain nothing)",
+                batch::MAX_JOBS
+            )));
+        }
+        _ => {}
     }
     if opts.resume && opts.out.is_none() {
         return Err(usage("--resume needs --out (the file to finish)"));

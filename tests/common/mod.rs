@@ -78,3 +78,27 @@ pub fn diving_shuttle_text() -> String {
     }
     dive
 }
+
+/// Runs `post-opt ARGS` and waits at most `seconds`: a run still going then
+/// is killed and reported as None (a hang must fail a test, not stall the
+/// suite).
+pub fn post_opt_within(args: &[&std::ffi::OsStr], seconds: u64) -> Option<std::process::Output> {
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_post-opt"))
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(seconds);
+    while std::time::Instant::now() < deadline {
+        if child.try_wait().unwrap().is_some() {
+            return Some(child.wait_with_output().unwrap());
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    None
+}
