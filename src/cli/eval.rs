@@ -31,6 +31,7 @@ fn describe(nlp: &SimNlp) -> Value {
         "requests": {
             "x": "the variables, one number each: answers ok, f, c",
             "jacobian": "true: also grad (df/dx, in the objective's sense) and jac (dc/dx, a row per constraint), by the finite differences the solvers take",
+            "lines": "exactly one answer line per input line, in order: a blank line, one that is not UTF-8 or not a request is answered {\"ok\": false, \"error\": ...}",
         },
         "derivatives": {
             "fd": match fd.fd { FdKind::Forward => "forward", FdKind::Central => "central" },
@@ -114,7 +115,11 @@ pub fn run(file: &Path, describe_only: bool) -> Result<Exit, CliError> {
     // not UTF-8 or is blank too.
     let stdin = std::io::stdin();
     for line in stdin.lock().split(b'\n') {
-        let Ok(bytes) = line else { break };
+        // A read that fails (stdin a directory) ends the server, said.
+        let bytes = line.map_err(|source| CliError::Io {
+            path: "stdin".into(),
+            source,
+        })?;
         let reply = match String::from_utf8(bytes) {
             Err(_) => json!({"ok": false, "error": "the request is not UTF-8 text"}),
             Ok(text) if text.trim().is_empty() => {
