@@ -256,3 +256,60 @@ fn batch_plots_an_output_against_a_swept_input_one_curve_per_group() {
     assert_eq!(no_out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&no_out.stderr).contains("--plot needs --out"));
 }
+
+#[test]
+fn a_missing_batch_file_is_named_and_a_torn_line_is_reported() {
+    let dir = tmp_dir("torn");
+    std::fs::create_dir_all(&dir).unwrap();
+    let missing = dir.join("nonexistent.jsonl");
+    let out = post_opt()
+        .arg("plot")
+        .arg(&missing)
+        .arg("--out")
+        .arg(dir.join("figs"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!(
+            "{}: cannot read it: No such file",
+            missing.display()
+        )),
+        "{err}"
+    );
+
+    // Three cases, the last line cut in half (a run killed while writing).
+    let lines = dir.join("three.jsonl");
+    let o = post_opt()
+        .arg("batch")
+        .arg(common::repo("docs/example.toml"))
+        .args(["--sweep", "launch.azimuth_deg=80:100:3", "--quiet", "--out"])
+        .arg(&lines)
+        .output()
+        .unwrap();
+    ok(&o);
+    let text = std::fs::read_to_string(&lines).unwrap();
+    let cut = text.trim_end().rfind('\n').unwrap() + 40;
+    std::fs::write(&lines, &text[..cut]).unwrap();
+    let out = post_opt()
+        .arg("plot")
+        .arg(&lines)
+        .args(["--format", "svg", "--out"])
+        .arg(dir.join("figs"))
+        .output()
+        .unwrap();
+    ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&format!(
+            "warning: {}:3: a torn line (an interrupted batch?) is left out of the figure",
+            lines.display()
+        )),
+        "{err}"
+    );
+    // The two whole cases are drawn.
+    let fig = svg(&dir.join("figs/batch_objective.svg"));
+    assert!(fig.contains("launch.azimuth_deg"), "{fig}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

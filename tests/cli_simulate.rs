@@ -86,3 +86,48 @@ fn bad_input_exits_with_code_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no_such_problem.toml"));
 }
+
+#[test]
+fn json_of_a_failed_run_has_its_status_message_and_the_phases_flown() {
+    let dir = std::env::temp_dir().join(format!("post-opt-cli-fail-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let dive = dir.join("dive.toml");
+    std::fs::write(&dive, common::diving_shuttle_text()).unwrap();
+    let out = post_opt()
+        .arg("simulate")
+        .arg(&dive)
+        .arg("--json")
+        .output()
+        .unwrap();
+    // Still the failing exit code, and the message on stderr too.
+    assert_eq!(out.status.code(), Some(3));
+    assert!(
+        String::from_utf8_lossy(&out.stderr)
+            .contains("simulation failed: the integration diverged")
+    );
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&out.stdout)));
+    assert_eq!(doc["status"], "simulation_failed");
+    let message = doc["message"].as_str().unwrap();
+    assert!(
+        message.starts_with("the integration diverged in phase '"),
+        "{message}"
+    );
+    assert!(doc["final"].is_null());
+    // The phases before the one that diverged, as a completed run has them.
+    let phases = doc["phases"].as_array().unwrap();
+    let failed = message.split('\'').nth(1).unwrap();
+    assert!(!phases.is_empty() && phases.len() < 11, "{}", phases.len());
+    assert!(phases.iter().all(|p| p["name"] != failed));
+    let full = post_opt()
+        .arg("simulate")
+        .arg(common::repo("problems/shuttle_ascent.toml"))
+        .arg("--json")
+        .output()
+        .unwrap();
+    let full: serde_json::Value = serde_json::from_slice(&full.stdout).unwrap();
+    // The dive changes the pitch rates from the first steered phase on: the
+    // phases before it are flown bit for bit as the shuttle's own.
+    assert_eq!(phases[0], full["phases"][0]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -69,7 +69,19 @@ pub fn batch(
     y: &str,
     group: Option<&str>,
 ) -> Result<(), CliError> {
-    let (lines, _) = batch::read_lines(lines_file)?;
+    // read_lines takes a missing file for an empty one (a batch not yet
+    // begun); a plot of it is an error that says so.
+    std::fs::metadata(lines_file).map_err(|e| CliError::Io {
+        path: lines_file.display().to_string(),
+        source: std::io::Error::new(e.kind(), format!("cannot read it: {e}")),
+    })?;
+    let (lines, valid) = batch::read_lines(lines_file)?;
+    if let Some(line) = batch::torn_line(lines_file, valid) {
+        eprintln!(
+            "warning: {}:{line}: a torn line (an interrupted batch?) is left out of the figure",
+            lines_file.display()
+        );
+    }
     let records: Vec<CaseRecord> = lines.into_iter().map(|l| l.record).collect();
     let fig = plot::batch_figure(&stem(lines_file), &records, x, y, group)?;
     let name = format!("batch_{}", y.replace(['.', '/', ' '], "_"));

@@ -132,6 +132,25 @@ pub fn run_json(source: &str, run: &Run) -> Value {
     })
 }
 
+/// The JSON document of a run that failed: `status` `simulation_failed`,
+/// the failure's `message`, and the phases `flown` before it (each as in
+/// [`run_json`]); `final` and `delta_v_mps` are null, the run having no end.
+pub fn failed_run_json(source: &str, message: &str, flown: Option<&Run>) -> Value {
+    let mut doc = match flown {
+        Some(run) => run_json(source, run),
+        None => json!({
+            "source": source, "evaluations": 0, "phases": [], "warnings": [], "table_edges": [],
+        }),
+    };
+    if let Some(d) = doc.as_object_mut() {
+        d.insert("status".into(), json!("simulation_failed"));
+        d.insert("message".into(), json!(message));
+        d.insert("final".into(), Value::Null);
+        d.insert("delta_v_mps".into(), Value::Null);
+    }
+    doc
+}
+
 /// Per-phase summary table.
 pub fn summary(run: &Run) -> String {
     let mut s = format!(
