@@ -24,7 +24,7 @@ fn unknown_state_variable_is_located_with_a_suggestion() {
         )
     });
     assert!(
-        e.starts_with("shuttle.toml:117:31: phase[2].steering.pitch.variable:"),
+        e.starts_with("shuttle.toml:117:31: phase[2] \"pitch_over_2\".steering.pitch.variable:"),
         "{e}"
     );
     assert!(e.contains("did you mean 'time_since_phase_s'"), "{e}");
@@ -34,12 +34,14 @@ fn unknown_state_variable_is_located_with_a_suggestion() {
 fn out_of_range_values_name_their_key() {
     let e = error_of(|t| t.replacen("step_s = 10.0", "step_s = -10.0", 1));
     assert!(
-        e.starts_with("shuttle.toml:138:10: phase[6].step_s: must be positive"),
+        e.starts_with(
+            "shuttle.toml:138:10: phase[6] \"first_stage_burn\".step_s: must be positive"
+        ),
         "{e}"
     );
     let e = error_of(|t| t.replacen("throttle = 1.0", "throttle = 1.5", 1));
     assert!(
-        e.contains("phase[0].throttle: must be within [0, 1]"),
+        e.contains("phase[0] \"liftoff\".throttle: must be within [0, 1]"),
         "{e}"
     );
 }
@@ -138,19 +140,38 @@ fn stacks_name_a_vehicle_that_exists_and_never_carry_themselves() {
     assert!(e.contains("vehicle[0].payload_mass_kg"), "{e}");
 }
 
+/// A file with its tables but no phase.
+const NO_PHASE: &str = "[launch]\nlatitude_deg = 0\nlongitude_deg = 0\nazimuth_deg = 0\n\
+                        [[vehicle]]\nname = \"a\"\nstructure_mass_kg = 1\npropellant_mass_kg = 0\n";
+
 #[test]
-fn a_message_with_no_place_or_key_to_give_leaves_them_out() {
-    // No line for the whole file, no key for the root: neither "?" nor an
-    // empty key, as `FILE:?: : needs at least one [[phase]]` once read.
-    let text = "phase = []\n[launch]\nlatitude_deg = 0\nlongitude_deg = 0\nazimuth_deg = 0\n\
-                [[vehicle]]\nname = \"a\"\nstructure_mass_kg = 1\npropellant_mass_kg = 0\n";
-    let e = parse_toml("f.toml", text).unwrap_err().to_string();
-    assert_eq!(e, "f.toml: needs at least one [[phase]]");
-    // A sweep is an argument, not a file: no line either.
+fn a_file_level_error_names_the_table_and_a_place() {
+    // Once `FILE:?: : needs at least one [[phase]]`: neither "?" nor an
+    // empty key.
+    let e = parse_toml("f.toml", &format!("phase = []\n{NO_PHASE}"))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(e, "f.toml:1:9: phase: needs at least one [[phase]]");
+    // Absent altogether: the key, at the start of the file.
+    let e = parse_toml("f.toml", NO_PHASE).unwrap_err().to_string();
+    assert_eq!(e, "f.toml:1:1: phase: required, but not given");
+    // A key missing from a table: the table's place.
+    let e = parse_toml("f.toml", &NO_PHASE.replace("name = \"a\"\n", ""))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(e, "f.toml:5:1: vehicle[0].name: required, but not given");
+}
+
+#[test]
+fn a_sweep_error_names_the_argument_without_a_place() {
+    // A sweep is an argument, not a file: no line (once `--sweep:?:`).
     let e = post_opt::batch::Cases::from_sweeps(&["launch.azimuth_deg=80:100".into()])
         .unwrap_err()
         .to_string();
-    assert!(e.starts_with("--sweep: launch.azimuth_deg=80:100: "), "{e}");
+    assert_eq!(
+        e,
+        "--sweep: launch.azimuth_deg=80:100: expected PATH=START:STOP:COUNT, e.g. launch.azimuth_deg=80:100:11"
+    );
 }
 
 #[test]
@@ -164,7 +185,7 @@ fn an_end_condition_names_its_own_field() {
     });
     assert!(
         e.starts_with(
-            "shuttle.toml:113:30: phase[1].end.valu: unknown key (did you mean 'value'?)"
+            "shuttle.toml:113:30: phase[1] \"pitch_over_1\".end.valu: unknown key (did you mean 'value'?)"
         ),
         "{e}"
     );
@@ -176,7 +197,9 @@ fn an_end_condition_names_its_own_field() {
         )
     });
     assert!(
-        e.contains("phase[1].end[0].value: invalid type: string \"x\", expected a number"),
+        e.contains(
+            "phase[1] \"pitch_over_1\".end[0].value: expected a number, found the string \"x\""
+        ),
         "{e}"
     );
 }

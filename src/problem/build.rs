@@ -168,7 +168,7 @@ impl Builder<'_> {
         }
         self.check(
             !f.phases.is_empty(),
-            &root(),
+            &root().key("phase"),
             "needs at least one [[phase]]",
         )?;
         let phases = self.phases(f, &vehicles)?;

@@ -141,25 +141,39 @@ pub struct Locator<'a> {
 impl Locator<'_> {
     /// An [`InputError::Invalid`] at `path`.
     pub fn invalid(&self, path: &KeyPath, message: impl Into<String>) -> InputError {
+        let (at, key) = place(self.text, path);
         InputError::Invalid {
             path: self.name.to_string(),
-            at: if self.text.is_empty() {
-                Location::default()
-            } else {
-                locate_toml(self.text, path)
-            },
-            key: path.to_string(),
+            at,
+            key,
             message: message.into(),
         }
     }
 }
 
+/// Where a key path's value starts in a TOML document (or, for a key the
+/// text lacks, the nearest table around it that it has; the file's start
+/// when none), and the path as a message names it.
+fn place(text: &str, path: &KeyPath) -> (Location, String) {
+    if text.is_empty() {
+        return (Location::default(), path.to_string());
+    }
+    match toml::de::DeTable::parse(text) {
+        Ok(root) => (locate_in(text, &root, path), named(root.get_ref(), path)),
+        Err(_) => (Location { line: 1, column: 1 }, path.to_string()),
+    }
+}
+
 /// Finds where a key path's value starts in a TOML document.
 pub fn locate_toml(text: &str, path: &KeyPath) -> Location {
-    let Ok(root) = toml::de::DeTable::parse(text) else {
-        return Location::default();
-    };
-    let mut best = Location::default();
+    match toml::de::DeTable::parse(text) {
+        Ok(root) => locate_in(text, &root, path),
+        Err(_) => Location::default(),
+    }
+}
+
+fn locate_in(text: &str, root: &toml::Spanned<toml::de::DeTable>, path: &KeyPath) -> Location {
+    let mut best = Location { line: 1, column: 1 };
     let mut cur: Option<&toml::Spanned<toml::de::DeValue>> = None;
     for seg in &path.0 {
         let next = match (seg, cur) {
@@ -177,6 +191,23 @@ pub fn locate_toml(text: &str, path: &KeyPath) -> Location {
         }
     }
     best
+}
+
+/// `path` with the name of the phase it is in, where the file gives one:
+/// `phase[2] "max_q".steering.pitch.c1` (an index alone is hard to count to).
+fn named(root: &toml::de::DeTable, path: &KeyPath) -> String {
+    let mut key = path.to_string();
+    if let [Seg::Key(table), Seg::Index(i), ..] = path.0.as_slice()
+        && table == "phase"
+        && let Some(name) = root
+            .get("phase")
+            .and_then(|p| p.get_ref().get(*i))
+            .and_then(|p| p.get_ref().get("name"))
+            .and_then(|n| n.get_ref().as_str())
+    {
+        key.insert_str(format!("phase[{i}]").len(), &format!(" \"{name}\""));
+    }
+    key
 }
 
 /// The closest of `candidates` to `word` (edit distance ≤ 3), for "did you mean".
@@ -241,26 +272,29 @@ where
         }
         let inner = e.into_inner();
         let raw = inner.message().trim();
-        let message = match unknown_field(raw) {
-            Some((field, expected)) => {
-                let hint = did_you_mean(field, expected.iter().copied());
-                if path.0.last() != Some(&Seg::Key(field.to_string())) {
-                    path = path.key(field);
-                }
-                match expected.is_empty() {
-                    true => format!("unknown key{hint}; this table takes no keys"),
-                    false => format!(
-                        "unknown key{hint}; this table takes {}",
-                        expected.join(", ")
-                    ),
-                }
+        let message = if let Some((field, expected)) = unknown_field(raw) {
+            let hint = did_you_mean(field, expected.iter().copied());
+            if path.0.last() != Some(&Seg::Key(field.to_string())) {
+                path = path.key(field);
             }
-            None => plain_types(raw),
+            match expected.is_empty() {
+                true => format!("unknown key{hint}; this table takes no keys"),
+                false => format!(
+                    "unknown key{hint}; this table takes {}",
+                    expected.join(", ")
+                ),
+            }
+        } else if let Some(field) = missing_field(raw) {
+            // The key itself is named; the place is the table that lacks it.
+            path = path.key(field);
+            "required, but not given".to_string()
+        } else {
+            plain_words(raw)
         };
+        let (found, key) = place(loc.text, &path);
         let at = match inner.span() {
             Some(span) if !loc.text.is_empty() => Location::of_offset(loc.text, span.start),
-            _ if !loc.text.is_empty() => locate_toml(loc.text, &path),
-            _ => Location::default(),
+            _ => found,
         };
         if path.0.is_empty() {
             InputError::Syntax {
@@ -272,7 +306,7 @@ where
             InputError::Invalid {
                 path: loc.name.to_string(),
                 at,
-                key: path.to_string(),
+                key,
                 message,
             }
         }
@@ -284,25 +318,131 @@ where
 fn unknown_field(message: &str) -> Option<(&str, Vec<&str>)> {
     let rest = message.strip_prefix("unknown field `")?;
     let (field, rest) = rest.split_once('`')?;
-    let expected = rest
+    Some((field, quoted(rest)))
+}
+
+/// The field of serde's "missing field `x`".
+fn missing_field(message: &str) -> Option<&str> {
+    message
+        .strip_prefix("missing field `")?
+        .split_once('`')
+        .map(|(f, _)| f)
+}
+
+/// The names serde quotes in backticks.
+fn quoted(message: &str) -> Vec<&str> {
+    message
         .split('`')
         .skip(1)
         .step_by(2)
         .filter(|k| !k.is_empty())
-        .collect();
-    Some((field, expected))
+        .collect()
 }
 
-/// serde's type names in words a problem file's author uses.
-fn plain_types(message: &str) -> String {
-    message
-        .replace("expected f64", "expected a number")
-        .replace("expected usize", "expected a whole number at least 0")
-        .replace("expected i64", "expected a whole number")
-        .replace("expected u64", "expected a whole number at least 0")
-        .replace("a sequence", "an array")
-        .replace("invalid type: map", "invalid type: a table")
-        .replace("invalid type: sequence", "invalid type: an array")
+/// serde's and toml's messages in the words of a problem file's author:
+/// "expected a number, found the string "x"" for "invalid type: string
+/// "x", expected f64", the choices of an unknown name, no Rust type names.
+fn plain_words(message: &str) -> String {
+    if let Some(rest) = message.strip_prefix("unknown variant `")
+        && let Some((value, rest)) = rest.split_once('`')
+    {
+        let choices: Vec<String> = quoted(rest).iter().map(|c| format!("\"{c}\"")).collect();
+        return match choices.as_slice() {
+            [] => format!("unknown value \"{value}\""),
+            [one] => format!("unknown value \"{value}\"; the only choice is {one}"),
+            [init @ .., last] => format!(
+                "unknown value \"{value}\"; expected {} or {last}",
+                init.join(", ")
+            ),
+        };
+    }
+    // toml's, for a name in [optimize] given as something else than a string.
+    if message == "invalid type: unit variant, expected string only" {
+        return "expected a name in quotes (a string)".into();
+    }
+    for prefix in ["invalid type: ", "invalid value: "] {
+        if let Some(rest) = message.strip_prefix(prefix)
+            && let Some((found, expected)) = rest.split_once(", expected ")
+        {
+            return format!(
+                "expected {}, found {}",
+                expected_words(expected),
+                found_words(found)
+            );
+        }
+    }
+    if let Some(rest) = message.strip_prefix("invalid length ")
+        && let Some((n, expected)) = rest.split_once(", expected ")
+    {
+        return format!("expected {}, found {n} values", expected_words(expected));
+    }
+    match message {
+        // toml's for a name given as something else than a string.
+        "wanted string or table" => "expected a name in quotes (a string)".into(),
+        "integer number overflowed" | "floating-point number overflowed" => {
+            "the number is too large".into()
+        }
+        m => m.to_string(),
+    }
+}
+
+/// What serde says it expected (a Rust type, or a visitor's own words).
+fn expected_words(expected: &str) -> String {
+    let words = match expected {
+        "f64" | "f32" => "a number",
+        "i8" | "i16" | "i32" | "i64" | "i128" | "isize" => "a whole number",
+        "u8" | "u16" | "u32" | "u64" | "u128" | "usize" => "a whole number, 0 or more",
+        "a boolean" => "true or false",
+        "a string" | "string only" => "a string",
+        "a sequence" => "an array",
+        "a map" => "a table",
+        e => match e.strip_prefix("struct ") {
+            Some(name) => table_words(name),
+            None => return e.to_string(),
+        },
+    };
+    words.to_string()
+}
+
+/// The table a file struct reads, by the struct's name.
+fn table_words(name: &str) -> &'static str {
+    match name {
+        "AngleFile" => {
+            "a steering law: a table { variable = ..., c0 = ..., c1 = ... }, { variable = ..., values = [...], angles_deg = [...] } or { a = ..., b = ... }"
+        }
+        "EndFile" => "an end condition { variable = ..., value = ... }",
+        "AxisFile" => "a table axis { variable = ..., values = [...] }",
+        "JettisonFile" => "a jettisoned mass { name = ..., mass_kg = ... }",
+        "EngineFile" => "an engine { thrust_vac_n = ..., isp_vac_s = ... }",
+        _ => "a table",
+    }
+}
+
+/// What serde says it found: `integer `1``, `string "x"`, `map`, ...
+fn found_words(found: &str) -> String {
+    let backticked = |prefix: &str| {
+        found
+            .strip_prefix(prefix)
+            .and_then(|r| r.strip_prefix('`'))
+            .and_then(|r| r.split_once('`'))
+            .map(|(v, _)| v.to_string())
+    };
+    if let Some(v) = backticked("integer ").or_else(|| backticked("floating point ")) {
+        return format!("the number {v}");
+    }
+    if let Some(v) = backticked("boolean ") {
+        return v;
+    }
+    if let Some(s) = found.strip_prefix("string ") {
+        return format!("the string {s}");
+    }
+    match found {
+        "map" => "a table",
+        "sequence" => "an array",
+        "unit value" => "nothing",
+        f => return f.to_string(),
+    }
+    .to_string()
 }
 
 /// The message for a key that names no catalogue variable.
@@ -359,7 +499,7 @@ mod tests {
         );
         assert_eq!(
             parse("[[phase]]\nazimuth_deg = 1.0\nstep_s = \"two\"\n"),
-            "f.toml:3:10: phase[0].step_s: invalid type: string \"two\", expected a number"
+            "f.toml:3:10: phase[0].step_s: expected a number, found the string \"two\""
         );
     }
 
