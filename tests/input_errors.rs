@@ -175,6 +175,56 @@ fn a_sweep_error_names_the_argument_without_a_place() {
 }
 
 #[test]
+fn a_ragged_cases_row_names_the_column_count_the_file_and_the_line() {
+    let parse = |text: &str| {
+        post_opt::batch::Cases::parse_csv("c.csv", text)
+            .unwrap_err()
+            .to_string()
+    };
+    // Short: the column left without a value, at the row's end.
+    assert_eq!(
+        parse("# sweep\na, b, c\n1, 2, 3\n4, 5\n"),
+        "c.csv:4:5: c: row 2 has 2 cells, but the header names 3 columns: no value for this column"
+    );
+    // Long: no column's key applies; the first cell past the last column.
+    assert_eq!(
+        parse("a,b\n1,2,3\n"),
+        "c.csv:2:5: row 1 has 3 cells, but the header names 2 columns: the cells past the last column belong to none"
+    );
+    // A cell that is no number: its own line and column, its column's key.
+    assert_eq!(
+        parse("a, b\n1, 2\n3,  x\n"),
+        "c.csv:3:5: b: row 2, column 2: 'x' is not a finite number"
+    );
+}
+
+#[test]
+fn a_cases_value_the_problem_refuses_is_located_at_its_cell() {
+    use post_opt::batch::{Batch, Cases};
+    let src = post_opt::nlp::Source::read(&common::repo("problems/shuttle_ascent.toml")).unwrap();
+    let batch = |csv: &str| {
+        let cases = Cases::parse_csv("c.csv", csv).unwrap();
+        Batch::new(&src, cases, None, false)
+            .err()
+            .unwrap()
+            .to_string()
+    };
+    // Once `c.csv:1:2: ...: column 2 names no problem path` for a value.
+    assert_eq!(
+        batch(
+            "# max_iterations must be whole\nlaunch.azimuth_deg, optimize.max_iterations\n90, 1.5\n"
+        ),
+        "c.csv:3:5: optimize.max_iterations: the first case's value is refused: max_iterations must be a whole number >= 1, not 1.5"
+    );
+    // A path that names nothing: its header cell.
+    let e = batch("launch.azimuth_deg, launch.azimut\n90, 1\n");
+    assert!(
+        e.starts_with("c.csv:1:21: launch.azimut: column 2 names no problem path:"),
+        "{e}"
+    );
+}
+
+#[test]
 fn an_end_condition_names_its_own_field() {
     let e = error_of(|t| {
         t.replacen(

@@ -15,6 +15,45 @@ pub struct Cases {
     pub columns: Vec<String>,
     /// One row of values per case, in column order.
     pub rows: Vec<Vec<f64>>,
+    /// Where a CSV file gave its columns (None for sweeps).
+    pub csv: Option<CsvPlaces>,
+}
+
+/// Where the header's and the first row's cells are in a CSV file, for
+/// errors that point at the cell (a path in the header, a value in a row).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CsvPlaces {
+    /// The file.
+    pub file: String,
+    /// Each header cell.
+    pub header: Vec<Location>,
+    /// Each cell of the first row.
+    pub first_row: Vec<Location>,
+}
+
+/// Where each cell of the CSV line starting at byte `start` of `text`
+/// begins (its first character past blanks), and where the line ends.
+fn cell_places(text: &str, start: usize) -> (Vec<Location>, Location) {
+    let line = text[start.min(text.len())..]
+        .split('\n')
+        .next()
+        .unwrap_or("")
+        .trim_end_matches('\r');
+    let mut starts = vec![0];
+    let mut quoted = false;
+    for (i, c) in line.char_indices() {
+        match c {
+            '"' => quoted = !quoted,
+            ',' if !quoted => starts.push(i + 1),
+            _ => {}
+        }
+    }
+    let at = |offset: usize| Location::of_offset(text, start + offset);
+    let cells = starts
+        .iter()
+        .map(|&b| at(b + (line[b..].len() - line[b..].trim_start().len())))
+        .collect();
+    (cells, at(line.trim_end().len()))
 }
 
 impl Cases {
@@ -51,6 +90,16 @@ impl Cases {
             at: Location::default(),
             message: e.to_string(),
         })?;
+        // The header's own position is that of any comment before it.
+        let header_start = text
+            .split_inclusive('\n')
+            .scan(0, |start, l| {
+                let here = *start;
+                *start += l.len();
+                Some((here, l))
+            })
+            .find(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'))
+            .map_or(0, |(start, _)| start);
         let columns: Vec<String> = headers.iter().map(str::to_string).collect();
         if columns.iter().all(String::is_empty) {
             return Err(InputError::Missing {
@@ -80,6 +129,7 @@ impl Cases {
             }
         }
         let mut rows = Vec::new();
+        let mut first_row = Vec::new();
         for record in reader.records() {
             let record = record.map_err(|e| InputError::Syntax {
                 path: name.to_string(),
@@ -92,34 +142,52 @@ impl Cases {
                     .unwrap_or_default(),
                 message: e.to_string(),
             })?;
-            let line = record.position().map_or(0, |p| p.line());
             let row_no = rows.len() + 1;
+            let (cells, end) =
+                cell_places(text, record.position().map_or(0, |p| p.byte() as usize));
+            let place = |j: usize| cells.get(j).copied().unwrap_or(end);
             if record.len() != columns.len() {
-                return Err(invalid(
-                    line,
-                    1,
-                    "",
-                    format!(
-                        "row {row_no} has {} cells, the header {}",
-                        record.len(),
-                        columns.len()
+                // A short row is missing the value of the first column past
+                // its end; a long one has cells no column takes.
+                let n = record.len();
+                let (at, key, what) = if n < columns.len() {
+                    (end, columns[n].as_str(), "no value for this column")
+                } else {
+                    (
+                        place(columns.len()),
+                        "",
+                        "the cells past the last column belong to none",
+                    )
+                };
+                return Err(InputError::Invalid {
+                    path: name.to_string(),
+                    at,
+                    key: key.to_string(),
+                    message: format!(
+                        "row {row_no} has {n} cell{}, but the header names {} column{}: {what}",
+                        if n == 1 { "" } else { "s" },
+                        columns.len(),
+                        if columns.len() == 1 { "" } else { "s" },
                     ),
-                ));
+                });
+            }
+            if rows.is_empty() {
+                first_row = cells.clone();
             }
             let mut row = Vec::with_capacity(columns.len());
             for (j, cell) in record.iter().enumerate() {
                 match cell.parse::<f64>() {
                     Ok(v) if v.is_finite() => row.push(v),
                     _ => {
-                        return Err(invalid(
-                            line,
-                            j + 1,
-                            &columns[j],
-                            format!(
+                        return Err(InputError::Invalid {
+                            path: name.to_string(),
+                            at: place(j),
+                            key: columns[j].clone(),
+                            message: format!(
                                 "row {row_no}, column {}: '{cell}' is not a finite number",
                                 j + 1
                             ),
-                        ));
+                        });
                     }
                 }
             }
@@ -133,6 +201,11 @@ impl Cases {
         }
         Ok(Cases {
             source: name.to_string(),
+            csv: Some(CsvPlaces {
+                file: name.to_string(),
+                header: cell_places(text, header_start).0,
+                first_row,
+            }),
             columns,
             rows,
         })
@@ -144,6 +217,7 @@ impl Cases {
             source: "--sweep".into(),
             columns: Vec::new(),
             rows: vec![Vec::new()],
+            csv: None,
         };
         for spec in specs {
             let (path, values) = parse_sweep(spec)?;
@@ -191,6 +265,9 @@ impl Cases {
             source: format!("{} and {}", self.source, other.source),
             columns,
             rows,
+            // The cases file's columns come first, and its first row is the
+            // product's.
+            csv: self.csv.clone(),
         })
     }
 
@@ -379,7 +456,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("c.csv:3:2") && e.contains("'x'") && e.contains("b"),
+            e.contains("c.csv:3:3") && e.contains("'x'") && e.contains("b"),
             "{e}"
         );
         let e = Cases::parse_csv("c.csv", "").unwrap_err().to_string();
@@ -393,7 +470,10 @@ mod tests {
         let e = Cases::parse_csv("c.csv", "a,b\n1\n")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("row 1 has 1 cells"), "{e}");
+        assert_eq!(
+            e,
+            "c.csv:2:2: b: row 1 has 1 cell, but the header names 2 columns: no value for this column"
+        );
         let ok = Cases::parse_csv("c.csv", "# comment\n a , b \n1, 2.5\n").unwrap();
         assert_eq!(ok.columns, ["a", "b"]);
         assert_eq!(ok.rows, vec![vec![1.0, 2.5]]);

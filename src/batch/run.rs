@@ -92,14 +92,27 @@ impl Batch {
         }
         for (j, col) in cases.columns.iter().enumerate() {
             let mut probe = src.file.clone();
-            set_path(&mut probe, col, cases.rows[0][j]).map_err(|m| InputError::Invalid {
-                path: cases.source.clone(),
-                at: Location {
-                    line: 1,
-                    column: j + 1,
-                },
+            // Every path takes 1 (a value error needs another), so a path
+            // refused with it names nothing; one refusing the first case's
+            // value is that cell's fault, not the header's.
+            let csv = cases.csv.as_ref();
+            let at = |places: Option<&Vec<Location>>| {
+                places.and_then(|p| p.get(j)).copied().unwrap_or_default()
+            };
+            let file = csv
+                .filter(|c| j < c.header.len())
+                .map_or(cases.source.clone(), |c| c.file.clone());
+            set_path(&mut probe, col, 1.0).map_err(|m| InputError::Invalid {
+                path: file.clone(),
+                at: at(csv.map(|c| &c.header)),
                 key: col.clone(),
                 message: format!("column {} names no problem path: {m}", j + 1),
+            })?;
+            set_path(&mut probe, col, cases.rows[0][j]).map_err(|m| InputError::Invalid {
+                path: file.clone(),
+                at: at(csv.map(|c| &c.first_row)),
+                key: col.clone(),
+                message: format!("the first case's value is refused: {m}"),
             })?;
         }
         let mut h = 0xcbf2_9ce4_8422_2325u64;
