@@ -61,7 +61,7 @@ fn an_engine_the_vehicle_lacks_is_an_error_naming_the_key() {
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("phase[0].engines") && e.contains(bad),
+            e.contains("phase[0] \"vertical_rise\".engines") && e.contains(bad),
             "{list}: {e}"
         );
     }

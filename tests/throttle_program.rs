@@ -148,12 +148,12 @@ fn bad_programs_name_their_key() {
     };
     let e = err("throttle = 1.0\nmin_throttle = 1.5");
     assert!(
-        e.contains("phase[4].min_throttle") && e.contains("[0, 1]"),
+        e.contains("phase[4] \"upper_burn\".min_throttle") && e.contains("[0, 1]"),
         "{e}"
     );
     let e = err("throttle = 0.3\nmin_throttle = 0.4");
     assert!(
-        e.contains("phase[4].throttle") && e.contains("below min_throttle (0.4)"),
+        e.contains("phase[4] \"upper_burn\".throttle") && e.contains("below min_throttle (0.4)"),
         "{e}"
     );
     // Off stays off under any floor.
@@ -164,29 +164,30 @@ fn bad_programs_name_their_key() {
     .unwrap();
     let e = err("throttle = { values = [0.0, 10.0], throttle = [1.0, 1.2] }");
     assert!(
-        e.contains("phase[4].throttle.throttle[1]") && e.contains("[0, 1]"),
+        e.contains("phase[4] \"upper_burn\".throttle.throttle[1]") && e.contains("[0, 1]"),
         "{e}"
     );
     let e = err("throttle = { values = [0.0, 10.0], throttle = [1.0] }");
     assert!(
-        e.contains("phase[4].throttle.throttle") && e.contains("one throttle per value"),
+        e.contains("phase[4] \"upper_burn\".throttle.throttle")
+            && e.contains("one throttle per value"),
         "{e}"
     );
     let e = err("throttle = { c0 = 1.0, values = [0.0], throttle = [1.0] }");
     assert!(
-        e.contains("phase[4].throttle.c0") && e.contains("not both"),
+        e.contains("phase[4] \"upper_burn\".throttle.c0") && e.contains("not both"),
         "{e}"
     );
     let e = err("throttle = { variable = \"thrust_n\", c0 = 1.0 }");
     assert!(
-        e.contains("phase[4].throttle.variable") && e.contains("thrust_n"),
+        e.contains("phase[4] \"upper_burn\".throttle.variable") && e.contains("thrust_n"),
         "{e}"
     );
     let e = err("throttle = \"full\"");
     assert!(e.contains("a throttle: a number from 0 to 1"), "{e}");
     let e = err("throttle = 1.0\nengines = [3]");
     assert!(
-        e.contains("phase[4].engines[0]") && e.contains("no engine 3"),
+        e.contains("phase[4] \"upper_burn\".engines[0]") && e.contains("no engine 3"),
         "{e}"
     );
 }
