@@ -477,7 +477,7 @@ fn csv_errors_count_comment_and_blank_lines_and_a_sweep_is_no_column() {
     );
     let e = run(&["--cases", &header]);
     assert!(
-        e.contains("late_header.csv:3:2: launch.azimut: column 2 names no problem path"),
+        e.contains("late_header.csv:3:20: launch.azimut: column 2 names no problem path"),
         "{e}"
     );
     // A sweep is an argument: named as given, with no column or line.

@@ -24,7 +24,7 @@ fn unknown_state_variable_is_located_with_a_suggestion() {
         )
     });
     assert!(
-        e.starts_with("shuttle.toml:117:31: phase[2].steering.pitch.variable:"),
+        e.starts_with("shuttle.toml:117:31: phase[2] \"pitch_over_2\".steering.pitch.variable:"),
         "{e}"
     );
     assert!(e.contains("did you mean 'time_since_phase_s'"), "{e}");
@@ -34,12 +34,14 @@ fn unknown_state_variable_is_located_with_a_suggestion() {
 fn out_of_range_values_name_their_key() {
     let e = error_of(|t| t.replacen("step_s = 10.0", "step_s = -10.0", 1));
     assert!(
-        e.starts_with("shuttle.toml:138:10: phase[6].step_s: must be positive"),
+        e.starts_with(
+            "shuttle.toml:138:10: phase[6] \"first_stage_burn\".step_s: must be positive"
+        ),
         "{e}"
     );
     let e = error_of(|t| t.replacen("throttle = 1.0", "throttle = 1.5", 1));
     assert!(
-        e.contains("phase[0].throttle: must be within [0, 1]"),
+        e.contains("phase[0] \"liftoff\".throttle: must be within [0, 1]"),
         "{e}"
     );
 }
@@ -138,19 +140,88 @@ fn stacks_name_a_vehicle_that_exists_and_never_carry_themselves() {
     assert!(e.contains("vehicle[0].payload_mass_kg"), "{e}");
 }
 
+/// A file with its tables but no phase.
+const NO_PHASE: &str = "[launch]\nlatitude_deg = 0\nlongitude_deg = 0\nazimuth_deg = 0\n\
+                        [[vehicle]]\nname = \"a\"\nstructure_mass_kg = 1\npropellant_mass_kg = 0\n";
+
 #[test]
-fn a_message_with_no_place_or_key_to_give_leaves_them_out() {
-    // No line for the whole file, no key for the root: neither "?" nor an
-    // empty key, as `FILE:?: : needs at least one [[phase]]` once read.
-    let text = "phase = []\n[launch]\nlatitude_deg = 0\nlongitude_deg = 0\nazimuth_deg = 0\n\
-                [[vehicle]]\nname = \"a\"\nstructure_mass_kg = 1\npropellant_mass_kg = 0\n";
-    let e = parse_toml("f.toml", text).unwrap_err().to_string();
-    assert_eq!(e, "f.toml: needs at least one [[phase]]");
-    // A sweep is an argument, not a file: no line either.
+fn a_file_level_error_names_the_table_and_a_place() {
+    // Once `FILE:?: : needs at least one [[phase]]`: neither "?" nor an
+    // empty key.
+    let e = parse_toml("f.toml", &format!("phase = []\n{NO_PHASE}"))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(e, "f.toml:1:9: phase: needs at least one [[phase]]");
+    // Absent altogether: the key, at the start of the file.
+    let e = parse_toml("f.toml", NO_PHASE).unwrap_err().to_string();
+    assert_eq!(e, "f.toml:1:1: phase: required, but not given");
+    // A key missing from a table: the table's place.
+    let e = parse_toml("f.toml", &NO_PHASE.replace("name = \"a\"\n", ""))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(e, "f.toml:5:1: vehicle[0].name: required, but not given");
+}
+
+#[test]
+fn a_sweep_error_names_the_argument_without_a_place() {
+    // A sweep is an argument, not a file: no line (once `--sweep:?:`).
     let e = post_opt::batch::Cases::from_sweeps(&["launch.azimuth_deg=80:100".into()])
         .unwrap_err()
         .to_string();
-    assert!(e.starts_with("--sweep: launch.azimuth_deg=80:100: "), "{e}");
+    assert_eq!(
+        e,
+        "--sweep: launch.azimuth_deg=80:100: expected PATH=START:STOP:COUNT, e.g. launch.azimuth_deg=80:100:11"
+    );
+}
+
+#[test]
+fn a_ragged_cases_row_names_the_column_count_the_file_and_the_line() {
+    let parse = |text: &str| {
+        post_opt::batch::Cases::parse_csv("c.csv", text)
+            .unwrap_err()
+            .to_string()
+    };
+    // Short: the column left without a value, at the row's end.
+    assert_eq!(
+        parse("# sweep\na, b, c\n1, 2, 3\n4, 5\n"),
+        "c.csv:4:5: c: row 2 has 2 cells, but the header names 3 columns: no value for this column"
+    );
+    // Long: no column's key applies; the first cell past the last column.
+    assert_eq!(
+        parse("a,b\n1,2,3\n"),
+        "c.csv:2:5: row 1 has 3 cells, but the header names 2 columns: the cells past the last column belong to none"
+    );
+    // A cell that is no number: its own line and column, its column's key.
+    assert_eq!(
+        parse("a, b\n1, 2\n3,  x\n"),
+        "c.csv:3:5: b: row 2, column 2: 'x' is not a finite number"
+    );
+}
+
+#[test]
+fn a_cases_value_the_problem_refuses_is_located_at_its_cell() {
+    use post_opt::batch::{Batch, Cases};
+    let src = post_opt::nlp::Source::read(&common::repo("problems/shuttle_ascent.toml")).unwrap();
+    let batch = |csv: &str| {
+        let cases = Cases::parse_csv("c.csv", csv).unwrap();
+        Batch::new(&src, cases, None, false)
+            .err()
+            .unwrap()
+            .to_string()
+    };
+    // Once `c.csv:1:2: ...: column 2 names no problem path` for a value.
+    assert_eq!(
+        batch(
+            "# max_iterations must be whole\nlaunch.azimuth_deg, optimize.max_iterations\n90, 1.5\n"
+        ),
+        "c.csv:3:5: optimize.max_iterations: the first case's value is refused: max_iterations must be a whole number >= 1, not 1.5"
+    );
+    // A path that names nothing: its header cell.
+    let e = batch("launch.azimuth_deg, launch.azimut\n90, 1\n");
+    assert!(
+        e.starts_with("c.csv:1:21: launch.azimut: column 2 names no problem path:"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -164,7 +235,7 @@ fn an_end_condition_names_its_own_field() {
     });
     assert!(
         e.starts_with(
-            "shuttle.toml:113:30: phase[1].end.valu: unknown key (did you mean 'value'?)"
+            "shuttle.toml:113:30: phase[1] \"pitch_over_1\".end.valu: unknown key (did you mean 'value'?)"
         ),
         "{e}"
     );
@@ -176,7 +247,9 @@ fn an_end_condition_names_its_own_field() {
         )
     });
     assert!(
-        e.contains("phase[1].end[0].value: invalid type: string \"x\", expected a number"),
+        e.contains(
+            "phase[1] \"pitch_over_1\".end[0].value: expected a number, found the string \"x\""
+        ),
         "{e}"
     );
 }

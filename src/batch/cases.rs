@@ -58,6 +58,29 @@ pub struct Cases {
     pub origins: Vec<Origin>,
     /// One row of values per case, in column order.
     pub rows: Vec<Vec<f64>>,
+    /// Where a CSV file gave each value of the first case (empty for
+    /// sweeps), for errors that point at the cell.
+    pub first_row: Vec<Location>,
+}
+
+/// The 1-based character column where each cell of a CSV line begins
+/// (past blanks; commas inside quotes do not split), and the line's end.
+fn cell_columns(line: &str) -> (Vec<usize>, usize) {
+    let mut starts = vec![0];
+    let mut quoted = false;
+    for (i, c) in line.char_indices() {
+        match c {
+            '"' => quoted = !quoted,
+            ',' if !quoted => starts.push(i + 1),
+            _ => {}
+        }
+    }
+    let column = |byte: usize| line[..byte].chars().count() + 1;
+    let cells = starts
+        .iter()
+        .map(|&b| column(b + (line[b..].len() - line[b..].trim_start().len())))
+        .collect();
+    (cells, column(line.trim_end().len()))
 }
 
 /// Too many cases: the error names `--sweep` (a grid) or the cases file.
@@ -131,11 +154,13 @@ impl Cases {
         if columns.iter().all(String::is_empty) {
             return Err(empty());
         }
+        let (header_columns, _) = cell_columns(header);
+        let header_at = |j: usize| header_columns.get(j).copied().unwrap_or(1);
         for (j, c) in columns.iter().enumerate() {
             if c.is_empty() {
                 return Err(invalid(
                     header_line,
-                    j + 1,
+                    header_at(j),
                     c,
                     format!("column {} has no name", j + 1),
                 ));
@@ -143,30 +168,54 @@ impl Cases {
             if columns[..j].contains(c) {
                 return Err(invalid(
                     header_line,
-                    j + 1,
+                    header_at(j),
                     c,
                     format!("column {} repeats '{c}'", j + 1),
                 ));
             }
         }
         let mut rows = Vec::new();
+        let mut first_row = Vec::new();
         for (line, text) in lines {
             let record = split(line, text)?;
             let row_no = rows.len() + 1;
             if row_no > MAX_CASES {
                 return Err(too_many(name, None));
             }
+            let (cells, end) = cell_columns(text);
+            let place = |j: usize| cells.get(j).copied().unwrap_or(end);
             if record.len() != columns.len() {
+                // A short row is missing the value of the first column past
+                // its end; a long one has cells no column takes.
+                let n = record.len();
+                let (column, key, what) = if n < columns.len() {
+                    (end, columns[n].as_str(), "no value for this column")
+                } else {
+                    (
+                        place(columns.len()),
+                        "",
+                        "the cells past the last column belong to none",
+                    )
+                };
                 return Err(invalid(
                     line,
-                    1,
-                    "",
+                    column,
+                    key,
                     format!(
-                        "row {row_no} has {} cells, the header {}",
-                        record.len(),
-                        columns.len()
+                        "row {row_no} has {n} cell{}, but the header names {} column{}: {what}",
+                        if n == 1 { "" } else { "s" },
+                        columns.len(),
+                        if columns.len() == 1 { "" } else { "s" },
                     ),
                 ));
+            }
+            if rows.is_empty() {
+                first_row = (0..columns.len())
+                    .map(|j| Location {
+                        line,
+                        column: place(j),
+                    })
+                    .collect();
             }
             let mut row = Vec::with_capacity(columns.len());
             for (j, cell) in record.iter().enumerate() {
@@ -175,7 +224,7 @@ impl Cases {
                     _ => {
                         return Err(invalid(
                             line,
-                            j + 1,
+                            place(j),
                             &columns[j],
                             format!(
                                 "row {row_no}, column {}: '{cell}' is not a finite number",
@@ -199,11 +248,12 @@ impl Cases {
                 .map(|j| Origin::Csv {
                     path: name.to_string(),
                     line: header_line,
-                    column: j + 1,
+                    column: header_at(j),
                 })
                 .collect(),
             columns,
             rows,
+            first_row,
         })
     }
 
@@ -229,6 +279,7 @@ impl Cases {
             columns: Vec::new(),
             origins: Vec::new(),
             rows: vec![Vec::new()],
+            first_row: Vec::new(),
         };
         for ((path, values), spec) in sweeps.into_iter().zip(specs) {
             cases.columns.push(path);
@@ -281,6 +332,9 @@ impl Cases {
             columns,
             origins,
             rows,
+            // The cases file's columns come first, and its first row is the
+            // product's.
+            first_row: self.first_row.clone(),
         })
     }
 
@@ -476,7 +530,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("c.csv:3:2") && e.contains("'x'") && e.contains("b"),
+            e.contains("c.csv:3:3") && e.contains("'x'") && e.contains("b"),
             "{e}"
         );
         let e = Cases::parse_csv("c.csv", "").unwrap_err().to_string();
@@ -490,7 +544,10 @@ mod tests {
         let e = Cases::parse_csv("c.csv", "a,b\n1\n")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("row 1 has 1 cells"), "{e}");
+        assert_eq!(
+            e,
+            "c.csv:2:2: b: row 1 has 1 cell, but the header names 2 columns: no value for this column"
+        );
         let ok = Cases::parse_csv("c.csv", "# comment\n a , b \n1, 2.5\n").unwrap();
         assert_eq!(ok.columns, ["a", "b"]);
         assert_eq!(ok.rows, vec![vec![1.0, 2.5]]);

@@ -99,19 +99,38 @@ impl Batch {
         }
         for (j, col) in cases.columns.iter().enumerate() {
             let mut probe = src.file.clone();
+            // Every path takes 1 (a value error needs another), so a path
+            // refused with it names nothing; one refusing the first case's
+            // value is that cell's fault, not the header's.
+            set_path(&mut probe, col, 1.0).map_err(|m| match cases.origins.get(j) {
+                Some(o @ Origin::Csv { .. }) => {
+                    o.error(col, format!("column {} names no problem path: {m}", j + 1))
+                }
+                Some(o @ Origin::Sweep(_)) => {
+                    o.error(col, format!("'{col}' is not a problem path: {m}"))
+                }
+                None => InputError::Invalid {
+                    path: cases.source.clone(),
+                    at: Location::default(),
+                    key: col.clone(),
+                    message: format!("column {} names no problem path: {m}", j + 1),
+                },
+            })?;
             set_path(&mut probe, col, cases.rows[0][j]).map_err(|m| {
-                match cases.origins.get(j) {
-                    Some(o @ Origin::Csv { .. }) => {
-                        o.error(col, format!("column {} names no problem path: {m}", j + 1))
-                    }
-                    Some(o @ Origin::Sweep(_)) => {
-                        o.error(col, format!("'{col}' is not a problem path: {m}"))
-                    }
-                    None => InputError::Invalid {
+                let message = format!("the first case's value is refused: {m}");
+                match (cases.origins.get(j), cases.first_row.get(j)) {
+                    (Some(Origin::Csv { path, .. }), Some(at)) => InputError::Invalid {
+                        path: path.clone(),
+                        at: *at,
+                        key: col.clone(),
+                        message,
+                    },
+                    (Some(o), _) => o.error(col, message),
+                    (None, _) => InputError::Invalid {
                         path: cases.source.clone(),
                         at: Location::default(),
                         key: col.clone(),
-                        message: format!("column {} names no problem path: {m}", j + 1),
+                        message,
                     },
                 }
             })?;
