@@ -131,3 +131,40 @@ fn json_of_a_failed_run_has_its_status_message_and_the_phases_flown() {
     assert_eq!(phases[0], full["phases"][0]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn csv_of_a_failed_run_has_what_was_flown_marked_incomplete() {
+    let dir = std::env::temp_dir().join(format!("post-opt-cli-failcsv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let dive = dir.join("dive.toml");
+    std::fs::write(&dive, common::diving_shuttle_text()).unwrap();
+    let csv = dir.join("dive.csv");
+    let out = post_opt()
+        .arg("simulate")
+        .arg(&dive)
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    // The header, the steps flown up to the failure, and the mark.
+    let last = lines.last().unwrap();
+    assert!(
+        last.starts_with("# incomplete: the simulation failed: the integration diverged in phase '"),
+        "{last}"
+    );
+    let header = lines[0].split(',').count();
+    let rows = &lines[1..lines.len() - 1];
+    assert!(rows.len() > 10, "{} rows", rows.len());
+    assert!(rows.iter().all(|r| r.split(',').count() == header));
+    // Time runs on to the failure, past the phases completed.
+    let col = lines[0].split(',').position(|h| h == "time_s").unwrap();
+    let t: Vec<f64> = rows
+        .iter()
+        .map(|r| r.split(',').nth(col).unwrap().parse().unwrap())
+        .collect();
+    assert!(t.windows(2).all(|w| w[1] >= w[0]));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,8 +1,9 @@
 //! `post-opt simulate`: fly a problem as written.
 
+use std::io::Write;
 use std::path::Path;
 
-use post_opt::{Problem, Run, RunOptions, RunStatus, SimError, Simulator, report};
+use post_opt::{Problem, Run, RunOptions, RunStatus, Simulator, report};
 
 use super::args::PlotArgs;
 use super::{CliError, Exit, emit, figures};
@@ -40,56 +41,32 @@ pub fn check_optimize(file: &Path) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The phase a failure happened in.
-fn failed_phase(e: &SimError) -> &str {
-    match e {
-        SimError::NonFinite { phase, .. }
-        | SimError::NonPositiveMass { phase, .. }
-        | SimError::Diverged { phase, .. }
-        | SimError::StepTooSmall { phase, .. }
-        | SimError::TooManySteps { phase, .. }
-        | SimError::SteeringSingular { phase, .. }
-        | SimError::TooManySwitches { phase, .. } => phase,
-    }
-}
-
-/// The phases completed before the one that failed, flown again as a
-/// problem that ends there (phases before it do not depend on it, so they
-/// are the same bit for bit); None when the first phase failed.
-fn flown_before(problem: &Problem, e: &SimError) -> Option<Run> {
-    let k = problem
-        .phases
-        .iter()
-        .position(|p| p.name == failed_phase(e))?;
-    if k == 0 {
-        return None;
-    }
-    let mut prefix = problem.clone();
-    prefix.phases.truncate(k);
-    Simulator::new(prefix)
-        .run(RunOptions { record: false })
-        .ok()
-}
-
 pub fn run(file: &Path, csv: Option<&Path>, json: bool, plot: &PlotArgs) -> Result<Exit, CliError> {
     let problem = Problem::from_path(file)?;
     check_optimize(file)?;
     let source = problem.source.clone();
     let sim = Simulator::new(problem);
-    let run = match sim.run(RunOptions {
+    let (run, failed) = sim.run_partial(RunOptions {
         record: csv.is_some() || plot.plot.is_some(),
-    }) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("simulation failed: {e:#}");
-            if json {
-                let flown = flown_before(sim.problem(), &e);
-                let doc = report::failed_run_json(&source, &e.to_string(), flown.as_ref());
-                emit(&format!("{doc:#}\n"));
-            }
-            return Ok(Exit::SimulationFailed);
+    });
+    if let Some(e) = failed {
+        eprintln!("simulation failed: {e:#}");
+        // What was flown is still written, marked as incomplete.
+        if let Some(path) = csv {
+            write_csv(path, &run)?;
+            let mut f = std::fs::OpenOptions::new()
+                .append(true)
+                .open(path)
+                .map_err(CliError::io(path))?;
+            writeln!(f, "# incomplete: the simulation failed: {e}").map_err(CliError::io(path))?;
         }
-    };
+        if json {
+            let flown = (!run.phases.is_empty()).then_some(&run);
+            let doc = report::failed_run_json(&source, &e.to_string(), flown);
+            emit(&format!("{doc:#}\n"));
+        }
+        return Ok(Exit::SimulationFailed);
+    }
     if let Some(path) = csv {
         write_csv(path, &run)?;
     }

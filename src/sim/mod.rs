@@ -337,15 +337,17 @@ impl Simulator {
         self.fly(None, opts, None)
     }
 
-    /// Flies from phase 0, or from the start of phase `first` of `kept`;
-    /// pushes the state at each phase start to `starts` when given.
-    fn fly(
-        &self,
-        from: Option<(&Kept, usize)>,
-        opts: RunOptions,
-        mut starts: Option<&mut Vec<PhaseStart>>,
-    ) -> Result<Run, SimError> {
-        let mut run = Run {
+    /// Flies all phases, and on a failure also keeps what was flown: the
+    /// phases completed and, when recording, the trajectory up to the
+    /// failure (for a CSV of a run that did not finish).
+    pub fn run_partial(&self, opts: RunOptions) -> (Run, Option<SimError>) {
+        let mut run = self.empty_run();
+        let err = self.fly_into(&mut run, None, opts, None).err();
+        (run, err)
+    }
+
+    fn empty_run(&self) -> Run {
+        Run {
             status: RunStatus::Completed,
             phases: Vec::with_capacity(self.problem.phases.len()),
             trajectory: Vec::new(),
@@ -353,7 +355,31 @@ impl Simulator {
             since_recorded: 0,
             evaluations: 0,
             initial_speed_mps: Vector3::new(self.y0[3], self.y0[4], self.y0[5]).norm(),
-        };
+        }
+    }
+
+    /// Flies from phase 0, or from the start of phase `first` of `kept`;
+    /// pushes the state at each phase start to `starts` when given.
+    fn fly(
+        &self,
+        from: Option<(&Kept, usize)>,
+        opts: RunOptions,
+        starts: Option<&mut Vec<PhaseStart>>,
+    ) -> Result<Run, SimError> {
+        let mut run = self.empty_run();
+        self.fly_into(&mut run, from, opts, starts)?;
+        Ok(run)
+    }
+
+    /// [`Simulator::fly`] into `run`, which keeps what was flown when a
+    /// phase fails.
+    fn fly_into(
+        &self,
+        run: &mut Run,
+        from: Option<(&Kept, usize)>,
+        opts: RunOptions,
+        mut starts: Option<&mut Vec<PhaseStart>>,
+    ) -> Result<(), SimError> {
         let mut t = 0.0;
         let mut y = self.y0;
         let mut prev: Option<Ctx> = None;
@@ -461,7 +487,7 @@ impl Simulator {
                 clamp_high: false,
             };
             let quad0 = prev.as_ref().map_or([0.0; Quad::N], |c| c.quad);
-            let (outcome, end) = self.fly_phase(pi, ph, (t, y, quad0), &mut run, opts)?;
+            let (outcome, end) = self.fly_phase(pi, ph, (t, y, quad0), run, opts)?;
             t = end.t;
             y = end.y;
             prev = Some(end.ctx);
@@ -481,6 +507,6 @@ impl Simulator {
                 break;
             }
         }
-        Ok(run)
+        Ok(())
     }
 }
