@@ -152,7 +152,9 @@ fn csv_of_a_failed_run_has_what_was_flown_marked_incomplete() {
     // The header, the steps flown up to the failure, and the mark.
     let last = lines.last().unwrap();
     assert!(
-        last.starts_with("# incomplete: the simulation failed: the integration diverged in phase '"),
+        last.starts_with(
+            "# incomplete: the simulation failed: the integration diverged in phase '"
+        ),
         "{last}"
     );
     let header = lines[0].split(',').count();

@@ -59,9 +59,11 @@ problems (no objective) show the scaled change ½‖Δu‖². Made by
   and three to four times SQP's on the shuttle; it is the solver trajectory
   people trust most, and the one that scales to large problems.
 
-On the shuttle every gradient method ends within 0.012 m/s of the best
-objective (SLSQP's 7,883.3124, which spends almost all of the altitude
-tolerance), and within 0.01 m/s of SQP's.
+On the shuttle SQP, SLSQP and IPOPT end within 0.0025 m/s of the best
+objective (SLSQP's 7,883.3124, which spends almost all of a tolerance);
+PGM, first-order, ends 0.012 m/s below it from POST's rates and from the
+cold start (0.010 below the optimum on the constraint surface, 7,883.3109,
+which SLSQP reaches with tolerances a hundred times tighter).
 
 """
 

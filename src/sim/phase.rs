@@ -493,18 +493,25 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
         let step_s = self.phase.step_s;
         let mut h = self.h_next;
         if matches!(self.ph.integrator, Integrator::Rk4) {
-            // From the grid index at the current time: counting up from the
-            // last one spins forever where the step is below the time's
-            // rounding.
-            let k_now = ((self.cur.t - self.t0) / step_s).floor();
-            if k_now.is_finite() && k_now > self.grid_k as f64 {
-                self.grid_k = k_now as u64;
-            }
-            for _ in 0..3 {
-                if self.t0 + self.grid_k as f64 * step_s - self.cur.t > 1e-12 * step_s {
-                    break;
-                }
+            let (t0, t) = (self.t0, self.cur.t);
+            let ahead = |k: u64| t0 + k as f64 * step_s - t > 1e-12 * step_s;
+            // The next grid point is almost always one on; after a long
+            // located stretch it is taken from the time itself (counting
+            // on spins forever where the step is below the time's rounding).
+            if !ahead(self.grid_k) {
                 self.grid_k += 1;
+                if !ahead(self.grid_k) {
+                    let k_now = ((t - t0) / step_s).floor();
+                    if k_now.is_finite() && k_now > self.grid_k as f64 {
+                        self.grid_k = k_now as u64;
+                    }
+                    for _ in 0..3 {
+                        if ahead(self.grid_k) {
+                            break;
+                        }
+                        self.grid_k += 1;
+                    }
+                }
             }
             h = self.t0 + self.grid_k as f64 * step_s - self.cur.t;
         }
@@ -598,8 +605,9 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             // a vehicle that moves up has not hit the ground, whatever the
             // last digits of its altitude say.
             let rising =
-                g0_flown.abs() <= GROUND_TOLERANCE_M && next.ctx.v_rel.dot(&next.ctx.r) > 0.0;
-            if !crossed(g0, g1, e.dir) || (e.kind == EvKind::Impact && (g1 >= g0_flown || rising)) {
+                || g0_flown.abs() <= GROUND_TOLERANCE_M && next.ctx.v_rel.dot(&next.ctx.r) > 0.0;
+            if !crossed(g0, g1, e.dir) || (e.kind == EvKind::Impact && (g1 >= g0_flown || rising()))
+            {
                 continue;
             }
             if is_time(e.var) && !matches!(e.kind, EvKind::Segment(_)) {
