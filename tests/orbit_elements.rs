@@ -48,3 +48,50 @@ fn a_radial_flight_has_an_apogee_and_an_impact_point_but_no_plane() {
         end.get(Var::ImpactTimeToGo)
     );
 }
+
+/// Straight up on a spherical, non-rotating planet without air: the
+/// apogee is the same at every point of the radial path, whichever side
+/// of 1 the eccentricity's rounding falls (it read −R at e = 1 − 1e-16).
+#[test]
+fn the_apogee_of_a_radial_path_does_not_depend_on_the_rounding_of_e() {
+    let text = r#"
+[planet]
+model = "spherical"
+rotation_rate_radps = 0.0
+[atmosphere]
+model = "none"
+[launch]
+latitude_deg = 10.0
+longitude_deg = 20.0
+azimuth_deg = 90.0
+[[vehicle]]
+name = "v"
+structure_mass_kg = 1000.0
+propellant_mass_kg = 3000.0
+reference_area_m2 = 1.0
+[[vehicle.engine]]
+thrust_vac_n = 80000.0
+isp_vac_s = 300.0
+[vehicle.aero]
+cd = 0.0
+[[phase]]
+name = "up"
+vehicle = "v"
+step_s = 0.5
+steering.pitch = { c0 = 0.0 }
+end = { variable = "propellant_mass_kg", value = 0.0 }
+[[phase]]
+name = "coast"
+throttle = 0.0
+end = { variable = "time_since_phase_s", value = 30.0 }
+"#;
+    let (problem, _) = common::parse(text);
+    let run = common::fly(problem, false);
+    let apogees: Vec<f64> = run
+        .phases
+        .iter()
+        .map(|p| p.end.get(Var::ApogeeAltitude))
+        .collect();
+    assert!(apogees[0] > 600e3, "{apogees:?}");
+    assert!((apogees[1] - apogees[0]).abs() < 1.0, "{apogees:?}");
+}

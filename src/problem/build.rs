@@ -83,7 +83,11 @@ impl Builder<'_> {
         self.check(
             x.is_finite() && x > 0.0,
             path,
-            &format!("must be positive (got {x})"),
+            &if x.is_finite() {
+                format!("must be positive (got {x})")
+            } else {
+                format!("must be a finite positive number (got {x})")
+            },
         )?;
         Ok(x)
     }

@@ -69,6 +69,10 @@ pub struct Simulator {
 /// sensible step flies (a step of 1 ms for 500 s), so that a step too
 /// short or a phase that never ends fails in bounded time.
 pub const RUN_STEP_LIMIT: usize = 500_000;
+/// A Δv budget that misses the speed gained by more than this fraction of
+/// the ideal Δv, and by more than [`DELTA_V_MISS_MPS`], gets a note.
+const DELTA_V_MISS: f64 = 0.005;
+const DELTA_V_MISS_MPS: f64 = 20.0;
 
 /// What a phase flies with, resolved when the simulator is compiled.
 #[derive(Clone, Debug)]
@@ -505,6 +509,20 @@ impl Simulator {
             run.phases.push(outcome);
             if stop {
                 break;
+            }
+        }
+        // The Δv budget closes to a few m/s when the integration is
+        // accurate (the library: 4 m/s at most); a step long against the
+        // flight leaves it open by hundreds while the run looks complete.
+        if let Some((ideal, losses, gain)) = run.delta_v_budget() {
+            let budget = ideal - losses.iter().sum::<f64>();
+            let miss = (budget - gain).abs();
+            if miss > (DELTA_V_MISS * ideal.abs()).max(DELTA_V_MISS_MPS)
+                && let Some(last) = run.phases.last_mut()
+            {
+                last.warnings.push(format!(
+                    "the Δv budget ({budget:.1} m/s) misses the inertial speed gained ({gain:.1} m/s) by {miss:.1} m/s: the integration is inaccurate; shorten step_s (dopri5: tolerance or max_step_s)"
+                ));
             }
         }
         Ok(())

@@ -75,10 +75,13 @@ pub fn elements(r: &Vector3<f64>, v: &Vector3<f64>, mu: f64) -> Elements {
         (0.0, arg_lat)
     };
     let rp = p / (1.0 + e);
-    let ra = if e < 1.0 {
+    let ra = if radial && energy < 0.0 {
+        // A radial ellipse (e = 1 to rounding, either side): p / (1 − e) is
+        // rounding over rounding, but the apsides still sum to 2a.
+        2.0 * a - rp
+    } else if e < 1.0 {
         p / (1.0 - e)
     } else if energy < 0.0 {
-        // Bound with e = 1 to rounding (radial): the apsides still sum to 2a.
         2.0 * a - rp
     } else {
         f64::INFINITY
@@ -262,6 +265,16 @@ mod tests {
         assert!((el.semi_major_axis_m - a).abs() < 1e-6 * a);
         assert!((el.eccentricity - 1.0).abs() < 1e-9);
         assert!((el.apoapsis_radius_m - 2.0 * a).abs() < 1e-6 * a);
+        // Whichever side of 1 the rounding puts e (a state further up).
+        for k in 1..200 {
+            let up = Vector3::new(0.6, 0.0, 0.8) * (r0 + 997.0 * k as f64);
+            let el = elements(&up, &(v * (1.0 - 1e-4 * k as f64)), mu);
+            let a = el.semi_major_axis_m;
+            assert!(
+                (el.apoapsis_radius_m - 2.0 * a).abs() < 1e-6 * a,
+                "{k}: {el:?}"
+            );
+        }
         assert!(el.periapsis_radius_m.abs() < 1.0);
         for x in [
             el.inclination_rad,

@@ -113,6 +113,14 @@ impl Simulator {
 
     /// A state that cannot be flown on is an error the optimizer can step back from.
     fn check(&self, phase: &str, p: &Point) -> Result<(), SimError> {
+        self.check_flown(phase, p, true)
+    }
+
+    /// [`Simulator::check`], the mass only when `mass` says: a step that
+    /// overshoots burnout (a step long against the burn) ends with the
+    /// propellant below zero, and it is the burnout located in it that
+    /// counts, not its end.
+    fn check_flown(&self, phase: &str, p: &Point, mass: bool) -> Result<(), SimError> {
         if !p.y.iter().all(|v| v.is_finite()) || !p.f.iter().all(|v| v.is_finite()) {
             return Err(SimError::NonFinite {
                 phase: phase.to_string(),
@@ -127,7 +135,7 @@ impl Simulator {
                 speed_mps,
             });
         }
-        if p.ctx.mass_kg <= 0.0 {
+        if mass && p.ctx.mass_kg <= 0.0 {
             return Err(SimError::NonPositiveMass {
                 phase: phase.to_string(),
                 time_s: p.t,
@@ -461,7 +469,9 @@ impl<'s, 'r> PhaseRunner<'s, 'r> {
             &mut self.next,
             self.run,
         )?;
-        self.sim.check(&self.phase.name, &self.next)?;
+        let burnout_ahead = self.ph.burning && self.next.y[6] < 0.0;
+        self.sim
+            .check_flown(&self.phase.name, &self.next, !burnout_ahead)?;
         if self.next.tp >= self.ph.singular_after_s {
             return Err(SimError::SteeringSingular {
                 phase: self.phase.name.clone(),
