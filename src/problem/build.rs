@@ -27,6 +27,10 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-10;
 /// for: shorter ones cannot fly a phase of any length within a run's step
 /// limit, and below the time's rounding they cannot move it on at all.
 pub const MIN_STEP_S: f64 = 1e-6;
+/// The largest planet radius (`radius_m`, `equatorial_radius_m`,
+/// `polar_radius_m`) a file may give: a million kilometres, above any
+/// planet's and the Sun's.
+pub const MAX_PLANET_RADIUS_M: f64 = 1e9;
 
 /// Parses and builds a TOML problem. Returns the file struct too (the optimizer edits it).
 pub fn parse_toml(name: &str, text: &str) -> Result<(Problem, ProblemFile), InputError> {
@@ -462,8 +466,31 @@ impl Builder<'_> {
         planet.j3 = f.j3.unwrap_or(planet.j3);
         planet.j4 = f.j4.unwrap_or(planet.j4);
         planet.rotation_rate_radps = f.rotation_rate_radps.unwrap_or(planet.rotation_rate_radps);
-        self.positive(planet.equatorial_radius_m, &p.key("equatorial_radius_m"))?;
-        self.positive(planet.polar_radius_m, &p.key("polar_radius_m"))?;
+        // The key the file gave each radius with: `radius_m` sets both.
+        let written = |own: Option<f64>, k: &'static str| match (own, f.radius_m) {
+            (None, Some(_)) => "radius_m",
+            _ => k,
+        };
+        for (r, k) in [
+            (
+                planet.equatorial_radius_m,
+                written(f.equatorial_radius_m, "equatorial_radius_m"),
+            ),
+            (
+                planet.polar_radius_m,
+                written(f.polar_radius_m, "polar_radius_m"),
+            ),
+        ] {
+            self.positive(r, &p.key(k))?;
+            // Beyond this the altitude's squares (sixth powers on an oblate
+            // planet) overflow, and a run "completes" at an infinite
+            // altitude; no planet, nor the Sun (7e8 m), comes near it.
+            self.check(
+                r <= MAX_PLANET_RADIUS_M,
+                &p.key(k),
+                &format!("must be at most {MAX_PLANET_RADIUS_M:e} m (got {r:e})"),
+            )?;
+        }
         self.check(
             planet.polar_radius_m <= planet.equatorial_radius_m,
             &p.key("polar_radius_m"),
