@@ -283,3 +283,32 @@ fn planet_radii_are_bounded_and_named_as_written() {
     let ok = text.replacen("radius_m = 6378137.0", "radius_m = 7e8", 1);
     parse_toml("mitre.toml", &ok).unwrap_or_else(|e| panic!("{e}"));
 }
+
+/// Masses each finite whose sum is not are refused at the vehicle: the
+/// fuzzer's VLS with two masses at 1.8e308 "hit the ground" with an
+/// infinite mass.
+#[test]
+fn a_vehicle_whose_masses_add_up_past_the_largest_number_is_refused() {
+    let text = std::fs::read_to_string(common::repo("problems/vls.toml")).unwrap();
+    let bad = text
+        .replacen(
+            "propellant_mass_kg = 28900.0",
+            "propellant_mass_kg = 1.7976931348623157e308",
+            1,
+        )
+        .replacen(
+            "structure_mass_kg = 170.0",
+            "structure_mass_kg = 1.7976931348623157e308",
+            1,
+        );
+    let e = match parse_toml("vls.toml", &bad) {
+        Ok(_) => panic!("accepted an infinite stack"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.starts_with(
+            "vls.toml:22:1: vehicle[0]: vehicle 'stage1': its structure, payload, propellant"
+        ),
+        "{e}"
+    );
+}

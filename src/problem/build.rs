@@ -184,8 +184,19 @@ impl Builder<'_> {
                 Ok(total)
             })
             .collect::<Result<_, _>>()?;
-        for (v, extra) in vehicles.iter_mut().zip(carried) {
+        for (i, (v, extra)) in vehicles.iter_mut().zip(carried).enumerate() {
             v.structure_mass_kg += extra;
+            // Each mass may be finite and their sum not: the vehicle would
+            // fly with an infinite mass (and no acceleration) to a
+            // "completed" run.
+            self.check(
+                (v.structure_mass_kg + v.propellant_mass_kg).is_finite(),
+                &root().key("vehicle").index(i),
+                &format!(
+                    "vehicle '{}': its structure, payload, propellant and the vehicles it carries add up to more kilograms than a number holds (about 1.8e308)",
+                    v.name
+                ),
+            )?;
         }
         self.check(
             !f.phases.is_empty(),
