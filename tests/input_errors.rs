@@ -255,8 +255,8 @@ fn an_end_condition_names_its_own_field() {
 }
 
 /// A planet radius is refused under the key the file gave it with, and
-/// past a million kilometres: the fuzzer's 1e300 flew to "completed" at an
-/// infinite altitude (its squares overflow).
+/// past 1e12 m: the fuzzer's 1e300 flew to "completed" at an infinite
+/// altitude (its squares overflow).
 #[test]
 fn planet_radii_are_bounded_and_named_as_written() {
     let text =
@@ -272,15 +272,15 @@ fn planet_radii_are_bounded_and_named_as_written() {
     let e = with("1e300");
     assert_eq!(
         e,
-        "mitre.toml:12:12: planet.radius_m: must be at most 1e9 m (got 1e300)"
+        "mitre.toml:12:12: planet.radius_m: must be at most 1e12 m (got 1e300)"
     );
     let e = with("-1.0");
     assert!(
         e.starts_with("mitre.toml:12:12: planet.radius_m: must be positive"),
         "{e}"
     );
-    // A Sun-sized body is still a planet the program flies around.
-    let ok = text.replacen("radius_m = 6378137.0", "radius_m = 7e8", 1);
+    // A "flat Earth" of a thousand Earth radii is still flown.
+    let ok = text.replacen("radius_m = 6378137.0", "radius_m = 6.378e9", 1);
     parse_toml("mitre.toml", &ok).unwrap_or_else(|e| panic!("{e}"));
 }
 

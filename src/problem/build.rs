@@ -28,9 +28,11 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-10;
 /// limit, and below the time's rounding they cannot move it on at all.
 pub const MIN_STEP_S: f64 = 1e-6;
 /// The largest planet radius (`radius_m`, `equatorial_radius_m`,
-/// `polar_radius_m`) a file may give: a million kilometres, above any
-/// planet's and the Sun's.
-pub const MAX_PLANET_RADIUS_M: f64 = 1e9;
+/// `polar_radius_m`) a file may give: 1e12 m, a thousand times a
+/// "flat Earth" of 6.4e9 m (tests/steering_laws.rs) and still far from
+/// where the altitude's powers of it (up to the eighth on an oblate
+/// planet) overflow.
+pub const MAX_PLANET_RADIUS_M: f64 = 1e12;
 
 /// Parses and builds a TOML problem. Returns the file struct too (the optimizer edits it).
 pub fn parse_toml(name: &str, text: &str) -> Result<(Problem, ProblemFile), InputError> {
@@ -493,9 +495,9 @@ impl Builder<'_> {
             ),
         ] {
             self.positive(r, &p.key(k))?;
-            // Beyond this the altitude's squares (sixth powers on an oblate
-            // planet) overflow, and a run "completes" at an infinite
-            // altitude; no planet, nor the Sun (7e8 m), comes near it.
+            // Far beyond this the altitude's squares (higher powers on an
+            // oblate planet) overflow, and a run "completes" at an
+            // infinite altitude.
             self.check(
                 r <= MAX_PLANET_RADIUS_M,
                 &p.key(k),
