@@ -253,3 +253,62 @@ fn an_end_condition_names_its_own_field() {
         "{e}"
     );
 }
+
+/// A planet radius is refused under the key the file gave it with, and
+/// past 1e12 m: the fuzzer's 1e300 flew to "completed" at an infinite
+/// altitude (its squares overflow).
+#[test]
+fn planet_radii_are_bounded_and_named_as_written() {
+    let text =
+        std::fs::read_to_string(common::repo("problems/mitre_vertical_ascent.toml")).unwrap();
+    let with = |r: &str| {
+        let bad = text.replacen("radius_m = 6378137.0", &format!("radius_m = {r}"), 1);
+        assert_ne!(bad, text);
+        match parse_toml("mitre.toml", &bad) {
+            Ok(_) => panic!("accepted radius_m = {r}"),
+            Err(e) => e.to_string(),
+        }
+    };
+    let e = with("1e300");
+    assert_eq!(
+        e,
+        "mitre.toml:12:12: planet.radius_m: must be at most 1e12 m (got 1e300)"
+    );
+    let e = with("-1.0");
+    assert!(
+        e.starts_with("mitre.toml:12:12: planet.radius_m: must be positive"),
+        "{e}"
+    );
+    // A "flat Earth" of a thousand Earth radii is still flown.
+    let ok = text.replacen("radius_m = 6378137.0", "radius_m = 6.378e9", 1);
+    parse_toml("mitre.toml", &ok).unwrap_or_else(|e| panic!("{e}"));
+}
+
+/// Masses each finite whose sum is not are refused at the vehicle: the
+/// fuzzer's VLS with two masses at 1.8e308 "hit the ground" with an
+/// infinite mass.
+#[test]
+fn a_vehicle_whose_masses_add_up_past_the_largest_number_is_refused() {
+    let text = std::fs::read_to_string(common::repo("problems/vls.toml")).unwrap();
+    let bad = text
+        .replacen(
+            "propellant_mass_kg = 28900.0",
+            "propellant_mass_kg = 1.7976931348623157e308",
+            1,
+        )
+        .replacen(
+            "structure_mass_kg = 170.0",
+            "structure_mass_kg = 1.7976931348623157e308",
+            1,
+        );
+    let e = match parse_toml("vls.toml", &bad) {
+        Ok(_) => panic!("accepted an infinite stack"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.starts_with(
+            "vls.toml:22:1: vehicle[0]: vehicle 'stage1': its structure, payload, propellant"
+        ),
+        "{e}"
+    );
+}
