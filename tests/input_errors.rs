@@ -51,7 +51,7 @@ fn unknown_keys_and_vehicles_are_rejected() {
     let e = error_of(|t| t.replacen("isp_vac_s = 439.0", "isp_vac = 439.0", 1));
     assert!(
         e.starts_with(
-            "shuttle.toml:30:1: vehicle[0].engine[0].isp_vac: unknown key (did you mean 'isp_vac_s'?); this table takes thrust_vac_n, isp_vac_s,"
+            "shuttle.toml:30:1: vehicle[0] \"first_stage\".engine[0].isp_vac: unknown key (did you mean 'isp_vac_s'?); this table takes thrust_vac_n, isp_vac_s,"
         ),
         "{e}"
     );
@@ -84,7 +84,7 @@ fn table_shape_must_match_its_axes() {
         )
     });
     assert!(
-        e.contains("vehicle[0].aero.cd.data: expected 12 entries"),
+        e.contains("vehicle[0] \"first_stage\".aero.cd.data: expected 12 entries"),
         "{e}"
     );
 }
@@ -114,7 +114,8 @@ fn stacks_name_a_vehicle_that_exists_and_never_carry_themselves() {
         )
     });
     assert!(
-        e.contains("vehicle[0].carries") && e.contains("no vehicle is named 'second_stag'"),
+        e.contains("vehicle[0] \"first_stage\".carries")
+            && e.contains("no vehicle is named 'second_stag'"),
         "{e}"
     );
     let e = error_of(|t| {
@@ -137,7 +138,10 @@ fn stacks_name_a_vehicle_that_exists_and_never_carry_themselves() {
             1,
         )
     });
-    assert!(e.contains("vehicle[0].payload_mass_kg"), "{e}");
+    assert!(
+        e.contains("vehicle[0] \"first_stage\".payload_mass_kg"),
+        "{e}"
+    );
 }
 
 /// A file with its tables but no phase.
@@ -306,9 +310,7 @@ fn a_vehicle_whose_masses_add_up_past_the_largest_number_is_refused() {
         Err(e) => e.to_string(),
     };
     assert!(
-        e.starts_with(
-            "vls.toml:22:1: vehicle[0]: vehicle 'stage1': its structure, payload, propellant"
-        ),
+        e.starts_with("vls.toml:22:1: vehicle[0] \"stage1\": its structure, payload, propellant"),
         "{e}"
     );
 }

@@ -198,10 +198,7 @@ impl Builder<'_> {
             self.check(
                 (v.structure_mass_kg + v.propellant_mass_kg).is_finite(),
                 &root().key("vehicle").index(i),
-                &format!(
-                    "vehicle '{}': its structure, payload, propellant and the vehicles it carries add up to more kilograms than a number holds (about 1.8e308)",
-                    v.name
-                ),
+                "its structure, payload, propellant and the vehicles it carries add up to more kilograms than a number holds (about 1.8e308)",
             )?;
         }
         self.check(

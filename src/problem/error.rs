@@ -193,19 +193,20 @@ fn locate_in(text: &str, root: &toml::Spanned<toml::de::DeTable>, path: &KeyPath
     best
 }
 
-/// `path` with the name of the phase it is in, where the file gives one:
-/// `phase[2] "max_q".steering.pitch.c1` (an index alone is hard to count to).
+/// `path` with the name of the phase or vehicle it is in, where the file
+/// gives one: `phase[2] "max_q".steering.pitch.c1` (an index alone is hard
+/// to count to).
 fn named(root: &toml::de::DeTable, path: &KeyPath) -> String {
     let mut key = path.to_string();
     if let [Seg::Key(table), Seg::Index(i), ..] = path.0.as_slice()
-        && table == "phase"
+        && (table == "phase" || table == "vehicle")
         && let Some(name) = root
-            .get("phase")
+            .get(table.as_str())
             .and_then(|p| p.get_ref().get(*i))
             .and_then(|p| p.get_ref().get("name"))
             .and_then(|n| n.get_ref().as_str())
     {
-        key.insert_str(format!("phase[{i}]").len(), &format!(" \"{name}\""));
+        key.insert_str(format!("{table}[{i}]").len(), &format!(" \"{name}\""));
     }
     key
 }
