@@ -44,7 +44,9 @@ pub enum SimError {
         speed_mps: f64,
     },
     /// The adaptive step fell below its floor.
-    #[error("step size collapsed to {step_s:e} s in phase '{phase}' at t = {time_s:.3} s")]
+    #[error(
+        "step size collapsed to {step_s:e} s in phase '{phase}' at t = {time_s:.3} s: the state changes there faster than any step follows (an attitude that flips, a mode that chatters); `simulate --csv` writes the flight up to there"
+    )]
     StepTooSmall {
         /// Phase name.
         phase: String,
