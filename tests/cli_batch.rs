@@ -26,6 +26,26 @@ fn shuttle() -> PathBuf {
     common::repo("problems/shuttle_ascent.toml")
 }
 
+/// The stderr of `batch PROBLEM ARGS`, which must refuse its input (exit 2).
+fn refused(problem: &Path, args: &[&str]) -> String {
+    let o = post_opt()
+        .arg("batch")
+        .arg(problem)
+        .args(args)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{args:?}");
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A cases file `name` holding `text`, as a path argument.
+fn csv(name: &str, text: &str) -> String {
+    let p = tmp(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
 const AZIMUTH: &str = "launch.azimuth_deg=85:95:3";
 const ALTITUDE: &str = "optimize.constraint.altitude_m.target=90000:100000:2";
 
@@ -279,22 +299,7 @@ fn warm_starts_cut_iterations() {
 
 #[test]
 fn bad_cases_are_errors_naming_row_and_column() {
-    let run = |args: &[&str]| {
-        let o = post_opt()
-            .arg("batch")
-            .arg(shuttle())
-            .args(args)
-            .arg("--quiet")
-            .output()
-            .unwrap();
-        assert_eq!(o.status.code(), Some(2), "{args:?}");
-        String::from_utf8_lossy(&o.stderr).into_owned()
-    };
-    let csv = |name: &str, text: &str| {
-        let p = tmp(name);
-        std::fs::write(&p, text).unwrap();
-        p.display().to_string()
-    };
+    let run = |args: &[&str]| refused(&shuttle(), args);
     let unknown = csv("unknown.csv", "launch.azimuth_deg,launch.azimut\n90,1\n");
     let e = run(&["--cases", &unknown]);
     assert!(
@@ -445,22 +450,7 @@ fn an_invalid_case_is_written_with_the_status_the_guide_names() {
 
 #[test]
 fn csv_errors_count_comment_and_blank_lines_and_a_sweep_is_no_column() {
-    let run = |args: &[&str]| {
-        let o = post_opt()
-            .arg("batch")
-            .arg(common::repo("docs/example.toml"))
-            .args(args)
-            .arg("--quiet")
-            .output()
-            .unwrap();
-        assert_eq!(o.status.code(), Some(2), "{args:?}");
-        String::from_utf8_lossy(&o.stderr).into_owned()
-    };
-    let csv = |name: &str, text: &str| {
-        let p = tmp(name);
-        std::fs::write(&p, text).unwrap();
-        p.display().to_string()
-    };
+    let run = |args: &[&str]| refused(&common::repo("docs/example.toml"), args);
     // The header on line 3, the bad cell on line 6 of the file.
     let cell = csv(
         "commented.csv",

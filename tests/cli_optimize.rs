@@ -85,12 +85,7 @@ fn compare_prints_both_methods() {
 #[test]
 fn eval_serves_an_outside_optimizer() {
     let problem = common::repo("problems/shuttle_ascent.toml");
-    let d = post_opt()
-        .args(["eval", "--describe"])
-        .arg(&problem)
-        .output()
-        .unwrap();
-    let desc: serde_json::Value = serde_json::from_slice(&d.stdout).unwrap();
+    let desc = common::eval_describe("problems/shuttle_ascent.toml");
     let vars = desc["variables"].as_array().unwrap();
     assert_eq!(vars.len(), 8);
     assert_eq!(desc["objective"]["sense"], "maximize");

@@ -126,12 +126,7 @@ fn every_line_is_answered_and_bad_ones_say_what_was_expected() {
 
 #[test]
 fn describe_says_how_derivatives_are_taken() {
-    let out = Command::new(env!("CARGO_BIN_EXE_post-opt"))
-        .args(["eval", "--describe"])
-        .arg(common::repo("docs/example.toml"))
-        .output()
-        .unwrap();
-    let d: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let d = common::eval_describe("docs/example.toml");
     assert_eq!(d["derivatives"]["fd"], "forward");
     assert_eq!(d["derivatives"]["fd_step"], 1e-6);
     assert!(d["requests"]["jacobian"].as_str().unwrap().contains("grad"));

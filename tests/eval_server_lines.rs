@@ -70,12 +70,7 @@ fn every_line_gets_one_answer_and_the_server_goes_on() {
 
 #[test]
 fn describe_states_the_one_answer_per_line_rule() {
-    let out = Command::new(env!("CARGO_BIN_EXE_post-opt"))
-        .args(["eval", "--describe"])
-        .arg(common::repo("docs/example.toml"))
-        .output()
-        .unwrap();
-    let d: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let d = common::eval_describe("docs/example.toml");
     let rule = d["requests"]["lines"].as_str().unwrap_or_default();
     assert!(
         rule.starts_with("exactly one answer line per input line")

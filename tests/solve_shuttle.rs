@@ -76,10 +76,7 @@ fn pgm_converges_from_a_cold_start() {
     // chattered for minutes (tests/run_status.rs); this start finds such
     // regions.
     let nlp = cold_start();
-    let mut settings = nlp.settings.clone();
-    settings.method = Method::Pgm;
-    let sol = optim::solve(&nlp, &settings, &mut |_| {});
-    assert_eq!(sol.status, Status::Converged, "{}", sol.message);
+    let sol = common::solve_converged(&nlp, Method::Pgm);
     assert!(sol.max_violation <= 1.0, "violation {}", sol.max_violation);
     assert!(sol.objective >= 7_882.5, "{}", sol.objective);
     println!(
@@ -115,10 +112,7 @@ fn results_do_not_depend_on_the_thread_count() {
 fn pgm_converges_near_the_sqp_optimum() {
     let nlp = shuttle();
     let sqp = optim::solve(&nlp, &nlp.settings, &mut |_| {});
-    let mut settings = nlp.settings.clone();
-    settings.method = Method::Pgm;
-    let pgm = optim::solve(&nlp, &settings, &mut |_| {});
-    assert_eq!(pgm.status, Status::Converged, "{}", pgm.message);
+    let pgm = common::solve_converged(&nlp, Method::Pgm);
     assert!(pgm.max_violation <= 1.0, "violation {}", pgm.max_violation);
     assert!(
         (pgm.objective - sqp.objective).abs() < 0.5,
@@ -153,10 +147,7 @@ fn pgm_holds_tight_tolerances() {
     let nlp = SimNlp::new("shuttle_tight.toml", "", &file).unwrap();
     let nominal = shuttle();
     let sqp = optim::solve(&nominal, &nominal.settings, &mut |_| {});
-    let mut settings = nlp.settings.clone();
-    settings.method = Method::Pgm;
-    let pgm = optim::solve(&nlp, &settings, &mut |_| {});
-    assert_eq!(pgm.status, Status::Converged, "{}", pgm.message);
+    let pgm = common::solve_converged(&nlp, Method::Pgm);
     assert!(pgm.max_violation <= 1.0, "violation {}", pgm.max_violation);
     assert!(
         (pgm.objective - sqp.objective).abs() < 0.02,

@@ -25,8 +25,10 @@ pub struct Elements {
     pub energy_jpkg: f64,
 }
 
-/// Angular momentum below this fraction of r·v: a radial path.
-const RADIAL: f64 = 1e-10;
+/// Angular momentum `hn` below 1e-10 of r·v: a radial path.
+fn is_radial(rn: f64, hn: f64, v: &Vector3<f64>) -> bool {
+    hn <= 1e-10 * rn * v.norm()
+}
 
 fn wrap_2pi(a: f64) -> f64 {
     let t = a.rem_euclid(std::f64::consts::TAU);
@@ -47,7 +49,7 @@ pub fn elements(r: &Vector3<f64>, v: &Vector3<f64>, mu: f64) -> Elements {
     // A radial path (straight up or down) has no orbit plane: its
     // inclination, node, argument of perigee and true anomaly are undefined
     // (NaN); its semi-major axis, eccentricity (1), apsides and energy are.
-    let radial = hn <= RADIAL * rn * v.norm();
+    let radial = is_radial(rn, hn, v);
     let inc = if radial {
         f64::NAN
     } else {
@@ -75,13 +77,11 @@ pub fn elements(r: &Vector3<f64>, v: &Vector3<f64>, mu: f64) -> Elements {
         (0.0, arg_lat)
     };
     let rp = p / (1.0 + e);
-    let ra = if radial && energy < 0.0 {
-        // A radial ellipse (e = 1 to rounding, either side): p / (1 − e) is
-        // rounding over rounding, but the apsides still sum to 2a.
-        2.0 * a - rp
-    } else if e < 1.0 {
+    let ra = if e < 1.0 && !radial {
         p / (1.0 - e)
     } else if energy < 0.0 {
+        // Bound with e = 1 to rounding, either side (radial): p / (1 − e)
+        // is rounding over rounding, but the apsides still sum to 2a.
         2.0 * a - rp
     } else {
         f64::INFINITY
@@ -121,7 +121,7 @@ pub fn impact(
     }
     let h = r.cross(v);
     let hn = h.norm();
-    if hn <= RADIAL * rn * v.norm() {
+    if is_radial(rn, hn, v) {
         return radial_impact(r, v, mu, surface_radius(r));
     }
     let e_vec = v.cross(&h) / mu - r / rn;

@@ -19,7 +19,7 @@ use crate::state::Var;
 /// point every 0.001) is crossed many times in one step, and locating each
 /// crossing costs some forty derivative evaluations and, piece by piece,
 /// accuracy; at that density the table is as smooth as its data.
-pub(super) const DENSE_AXIS_POINTS: usize = 1000;
+const DENSE_AXIS_POINTS: usize = 1000;
 
 /// The table axes watched for segment switches (each distinct axis once),
 /// with their index and held segment.

@@ -102,3 +102,13 @@ pub fn post_opt_within(args: &[&std::ffi::OsStr], seconds: u64) -> Option<std::p
     let _ = child.wait();
     None
 }
+
+/// `post-opt eval --describe` of a repository problem file, parsed.
+pub fn eval_describe(path: &str) -> serde_json::Value {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_post-opt"))
+        .args(["eval", "--describe"])
+        .arg(repo(path))
+        .output()
+        .unwrap();
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
