@@ -590,3 +590,67 @@ fn mode_and_bad_scale_factors_are_refused() {
         "{e}"
     );
 }
+
+/// The shuttle launched from 175.5642° E drops its first stage on the
+/// antimeridian: the impact longitudes (about ±180°) are one spread of
+/// some 0.05°, not two clusters 360° apart with σ ≈ 180°; the plot's
+/// ellipse is drawn around them.
+#[test]
+fn impact_longitudes_across_the_antimeridian_are_one_spread() {
+    let (text, _) = shuttle_file();
+    let problem = write(
+        "antimeridian.toml",
+        &text.replace("longitude_deg = 279.4", "longitude_deg = 175.5642"),
+    );
+    let disp = write(
+        "antimeridian_disp.toml",
+        "[[dispersion]]\npath = \"atmosphere.density_scale\"\ndistribution = \"normal\"\nsigma = 0.05\n\n[[dispersion]]\npath = \"launch.azimuth_deg\"\ndistribution = \"normal\"\nsigma = 0.5\n",
+    );
+    let out = tmp("antimeridian.jsonl");
+    batch(
+        &problem,
+        &[
+            "--monte-carlo",
+            "40",
+            "--dispersions",
+            disp.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    let raw: Vec<f64> = std::fs::read_to_string(&out)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let v: Value = serde_json::from_str(l).unwrap();
+            let ends = v["phase_ends"].as_array().unwrap().clone();
+            let p = ends.iter().find(|p| p["name"] == "staging_coast").unwrap();
+            p["end"]["impact_longitude_deg"].as_f64().unwrap()
+        })
+        .collect();
+    // The samples do fall on both sides.
+    assert!(raw.iter().any(|&x| x > 179.0) && raw.iter().any(|&x| x < -179.0));
+    let s = summary(&at("antimeridian.summary.json"));
+    let o = output(&s, "phase.staging_coast.impact_longitude_deg");
+    let (mean, sigma, min, max) = (
+        o["mean"].as_f64().unwrap(),
+        o["sigma"].as_f64().unwrap(),
+        o["min"].as_f64().unwrap(),
+        o["max"].as_f64().unwrap(),
+    );
+    let east_of_180 = |x: f64| (x + 180.0).rem_euclid(360.0) - 180.0;
+    assert!(east_of_180(mean - 180.0).abs() < 0.05, "{o}");
+    assert!(sigma > 0.01 && sigma < 0.2, "{o}");
+    assert!(max - min < 0.5 && min <= mean && mean <= max, "{o}");
+    // σ by hand, the values taken about the first sample.
+    let un: Vec<f64> = raw
+        .iter()
+        .map(|&x| raw[0] + east_of_180(x - raw[0]))
+        .collect();
+    let m = un.iter().sum::<f64>() / un.len() as f64;
+    let sd = (un.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (un.len() - 1) as f64).sqrt();
+    assert!(
+        (m - mean).abs() < 1e-9 && (sd - sigma).abs() < 1e-9,
+        "{m} {sd} {o}"
+    );
+}

@@ -7,7 +7,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::report::record::nullable;
+use crate::report::record::{contiguous_longitudes, nullable};
 use serde::{Deserialize, Serialize};
 
 use super::lines::CaseLine;
@@ -201,10 +201,11 @@ pub fn summarize(lines: &[&CaseLine]) -> Option<MonteCarloSummary> {
     let stats = outputs
         .iter()
         .map(|k| {
-            let values: Vec<f64> = ok
+            let mut values: Vec<f64> = ok
                 .iter()
                 .map(|l| l.record.value(k).unwrap_or(f64::NAN))
                 .collect();
+            contiguous_longitudes(k, &mut values);
             OutputStats::of(k, &values)
         })
         .collect();
@@ -332,5 +333,25 @@ mod tests {
             summary_path(Path::new("a/mc.jsonl")),
             Path::new("a/mc.summary.json")
         );
+    }
+
+    #[test]
+    fn longitudes_across_the_antimeridian_are_one_spread() {
+        // Impacts at 179.8, -179.9, 179.9 and -179.8: 0.2° apart at most.
+        let mut xs = vec![179.8, -179.9, f64::NAN, 179.9, -179.8];
+        contiguous_longitudes("phase.boost.impact_longitude_deg", &mut xs);
+        let s = OutputStats::of("phase.boost.impact_longitude_deg", &xs);
+        assert_eq!(s.count, 4);
+        assert!((s.mean - 180.0).abs() < 1e-12, "{}", s.mean);
+        assert!((s.min - 179.8).abs() < 1e-12 && (s.max - 180.2).abs() < 1e-12);
+        assert!(s.sigma < 0.2, "{}", s.sigma);
+        // A latitude (or any other key) is left as it is.
+        let mut ys = vec![179.8, -179.9];
+        contiguous_longitudes("final.latitude_deg", &mut ys);
+        assert_eq!(ys, [179.8, -179.9]);
+        // A launch longitude given as 279.4 stays there.
+        let mut zs = vec![279.4, 279.5, 279.3];
+        contiguous_longitudes("launch.longitude_deg", &mut zs);
+        assert!((zs[1] - 279.5).abs() < 1e-12 && (zs[2] - 279.3).abs() < 1e-12);
     }
 }

@@ -3,21 +3,24 @@
 //! another, one cross per sample (the samples that succeeded).
 
 use super::{Figure, Panel, PlotError, Series, Style, batch_keys};
-use crate::report::record::CaseRecord;
+use crate::report::record::{CaseRecord, contiguous_longitudes};
 
 /// Bins of a histogram: √n, between 5 and 60.
 fn bins(n: usize) -> usize {
     ((n as f64).sqrt().round() as usize).clamp(5, 60)
 }
 
-/// The finite values of `key` over the samples that succeeded.
+/// The finite values of `key` over the samples that succeeded (a
+/// longitude's made contiguous across ±180°, as the statistics take them).
 fn values(lines: &[CaseRecord], key: &str) -> Vec<f64> {
-    lines
+    let mut xs: Vec<f64> = lines
         .iter()
         .filter(|l| l.result.status.succeeded())
         .filter_map(|l| l.value(key))
         .filter(|x| x.is_finite())
-        .collect()
+        .collect();
+    contiguous_longitudes(key, &mut xs);
+    xs
 }
 
 /// A histogram of `key`: counts per bin drawn as a step outline.
@@ -71,12 +74,15 @@ pub fn histogram(name: &str, lines: &[CaseRecord], key: &str) -> Result<Figure, 
 
 /// `y` against `x`, a cross per sample.
 pub fn scatter(name: &str, lines: &[CaseRecord], x: &str, y: &str) -> Result<Figure, PlotError> {
-    let pts: Vec<(f64, f64)> = lines
+    let (mut xs, mut ys): (Vec<f64>, Vec<f64>) = lines
         .iter()
         .filter(|l| l.result.status.succeeded())
         .filter_map(|l| Some((l.value(x)?, l.value(y)?)))
         .filter(|(a, b)| a.is_finite() && b.is_finite())
-        .collect();
+        .unzip();
+    contiguous_longitudes(x, &mut xs);
+    contiguous_longitudes(y, &mut ys);
+    let pts: Vec<(f64, f64)> = xs.into_iter().zip(ys).collect();
     if pts.is_empty() {
         for key in [x, y] {
             if values(lines, key).is_empty() {

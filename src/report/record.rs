@@ -667,6 +667,23 @@ impl CaseRecord {
     }
 }
 
+/// Values of a longitude (`key` ending in `longitude_deg`) made contiguous
+/// in case order: each is taken within ±180° of the first finite one, so a
+/// spread across the antimeridian (impacts at 179.9° and −179.9°) stays one
+/// spread (then 179.9° and 180.1°) and its mean, σ and percentiles mean
+/// something; values may then pass ±180°. Other keys are left alone.
+pub fn contiguous_longitudes(key: &str, values: &mut [f64]) {
+    if !key.ends_with("longitude_deg") {
+        return;
+    }
+    let Some(reference) = values.iter().copied().find(|x| x.is_finite()) else {
+        return;
+    };
+    for x in values.iter_mut().filter(|x| x.is_finite()) {
+        *x = reference + (*x - reference + 180.0).rem_euclid(360.0) - 180.0;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
