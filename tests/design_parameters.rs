@@ -388,3 +388,46 @@ fn simulate_json_reports_the_evaluated_values() {
     assert!(get("design.mixture_ratio")["expression"].is_null());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The guide's example with its upper stage's Isp a design table over
+/// `boost` (0 … 1) and `boost` free up to 2: the faster burnout lies past
+/// the table, each trial beyond it is a failed point, and the solve that
+/// ends at the edge says which table and which value.
+#[test]
+fn a_solve_that_ends_against_a_design_tables_edge_names_it() {
+    let text = std::fs::read_to_string(common::repo("docs/example.toml"))
+        .unwrap()
+        .replacen(
+            "[planet]",
+            "[design]\nboost = 0.5\nisp_upper_s = { axes = [{ variable = \"boost\", values = [0.0, 1.0] }], data = [340.0, 350.0] }\n\n[planet]",
+            1,
+        )
+        .replacen(
+            "thrust_vac_n = 250e3\nisp_vac_s = 340.0",
+            "thrust_vac_n = 250e3\nisp_vac_s = \"isp_upper_s\"",
+            1,
+        )
+        .replacen(
+            "[[optimize.variable]]",
+            "[[optimize.variable]]\npath = \"design.boost\"\nlower = 0.0\nupper = 2.0\ntypical = 0.1\n\n[[optimize.variable]]",
+            1,
+        );
+    assert!(text.contains("isp_vac_s = \"isp_upper_s\""));
+    let (_, file) = common::parse(&text);
+    let nlp = post_opt::nlp::SimNlp::new("edge", &text, &file).unwrap();
+    let sol = post_opt::optim::solve(&nlp, &nlp.settings, &mut |_| {});
+    assert_ne!(
+        sol.status,
+        post_opt::optim::Status::Converged,
+        "{}",
+        sol.message
+    );
+    assert!(
+        sol.message.contains("design.isp_upper_s")
+            && sol.message.contains("lies outside the table's 0 … 1")
+            && sol.message.contains("trial points could not be flown"),
+        "{}",
+        sol.message
+    );
+    assert!((sol.x[0] - 1.0).abs() < 1e-3, "boost {}", sol.x[0]);
+}

@@ -55,7 +55,16 @@ pub(crate) struct State<'a> {
     best_trial_in: usize,
     /// The evaluation last logged.
     last_logged: Option<Eval>,
+    /// Trial points that could not be evaluated, and the last one's
+    /// iteration and reason: a solve that ends without converging soon
+    /// after says why its steps were refused, when it was that.
+    failed_trials: usize,
+    last_failure: Option<(usize, String)>,
 }
+
+/// A failed trial point this many iterations before a solve ends without
+/// converging is named in its message.
+const FAILURE_RECENT: usize = 5;
 
 /// Runs `solver` from the driver's start until it stops or the iteration
 /// limit is reached.
@@ -129,6 +138,8 @@ impl<'a> State<'a> {
             best_logged: None,
             best_trial_in: 0,
             last_logged: None,
+            failed_trials: 0,
+            last_failure: None,
         };
         Ok((st, (xh, e)))
     }
@@ -170,7 +181,15 @@ impl<'a> State<'a> {
     /// None when it cannot be evaluated (a rejected step).
     pub fn trial(&mut self, xh: &[f64]) -> Option<Eval> {
         self.evaluations += 1;
-        let e = self.sc.eval(xh).ok()?;
+        let e = match self.sc.eval(xh) {
+            Ok(e) => e,
+            Err(err) => {
+                self.failed_trials += 1;
+                let k = self.history.last().map_or(0, |it| it.iteration);
+                self.last_failure = Some((k, err.to_string()));
+                return None;
+            }
+        };
         self.offer(xh, &e);
         Some(e)
     }
@@ -242,6 +261,20 @@ impl<'a> State<'a> {
 
     /// The solution: the best point found, and how the solve ended.
     pub fn finish(self, status: Status, message: impl Into<String>, iterations: usize) -> Solution {
+        let mut message = message.into();
+        // Steps refused because their points could not be flown (a table
+        // left, the ground hit) end a solve for a reason the user can act on.
+        let last_k = self.history.last().map_or(0, |it| it.iteration);
+        if status != Status::Converged
+            && let Some((k, why)) = &self.last_failure
+            && last_k.saturating_sub(*k) < FAILURE_RECENT
+        {
+            let n = self.failed_trials;
+            let points = if n == 1 { "point" } else { "points" };
+            message += &format!(
+                "; {n} trial {points} could not be flown, the last in iteration {k}: {why}"
+            );
+        }
         let (xh, e) = &self.best;
         let last = self.history.last().map_or(0, |it| it.iteration);
         let reported = match self.best_logged {
@@ -252,7 +285,7 @@ impl<'a> State<'a> {
         Solution {
             reported,
             status,
-            message: message.into(),
+            message,
             x: self.sc.unscale(xh),
             objective: self.objective(e),
             c: e.c.iter().zip(&self.sc.cs).map(|(c, s)| c * s).collect(),
@@ -311,6 +344,9 @@ mod tests {
             Some(&self.obj)
         }
         fn eval(&self, x: &[f64]) -> Result<Eval, EvalError> {
+            if x[0] > 10.0 {
+                return Err(EvalError(format!("x = {} lies beyond 10", x[0])));
+            }
             Ok(Eval {
                 f: x[0] * x[0],
                 c: vec![1.0 - x[0]],
@@ -380,5 +416,55 @@ mod tests {
         assert_eq!((last.iteration, last.objective), (2, 2.25));
         assert!(last.optimality.is_nan());
         assert_eq!(sol.reported, Reported::LastIterate(2));
+    }
+
+    /// Iteration 0 flies one trial beyond the function's domain, then each
+    /// iteration ends as `ends` says at iteration `at`.
+    struct Refused {
+        at: usize,
+        ends: Status,
+    }
+
+    impl Solver for Refused {
+        fn iterate(&mut self, st: &mut State, k: usize) -> Progress {
+            st.log(
+                k,
+                &Eval {
+                    f: 9.0,
+                    c: vec![-2.0],
+                },
+                0.0,
+                0.0,
+            );
+            if k == 0 {
+                assert!(st.trial(&[11.0]).is_none());
+                assert!(st.trial(&[12.0]).is_none());
+            }
+            if k == self.at {
+                return Progress::stop(self.ends, "stopped", k);
+            }
+            Progress::Continue
+        }
+    }
+
+    fn refused(at: usize, ends: Status) -> Solution {
+        let nlp = Parabola::new();
+        let mut quiet = |_: &Iteration| {};
+        let (st, start) = State::start(&nlp, &mut quiet).unwrap();
+        let settings = Settings::default();
+        drive(st, |_, _, _| Refused { at, ends }, start, &settings)
+    }
+
+    #[test]
+    fn a_solve_that_fails_soon_after_refused_trials_says_why_they_were() {
+        let sol = refused(2, Status::LineSearchFailed);
+        assert_eq!(
+            sol.message,
+            "stopped; 2 trial points could not be flown, the last in iteration 0: x = 12 lies beyond 10"
+        );
+        // Not when it converged, nor long after the failures.
+        assert_eq!(refused(2, Status::Converged).message, "stopped");
+        assert_eq!(refused(5, Status::LineSearchFailed).message, "stopped");
+        assert!(refused(4, Status::Infeasible).message.contains("beyond 10"));
     }
 }
