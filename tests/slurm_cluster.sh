@@ -12,6 +12,9 @@
 #    finishes its shard with no case lost or repeated.
 # 3. The README's Monte Carlo array: merged lines and statistics equal one
 #    machine's (the statistics bit for bit).
+# 4. The same with first-stage thrust dispersed ±30 %: some samples end
+#    early (each such task exits 5, which the README's script accepts), the
+#    merge still runs, and its statistics count them as one machine does.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="${1:-${CARGO_TARGET_DIR:-$root/target}/release/post-opt}"
@@ -164,4 +167,33 @@ same_lines "$work/one/mc_one.jsonl" results/mc.jsonl "Monte Carlo over 4 array t
 cmp "$work/one/mc_one.summary.json" results/mc.summary.json \
     || { echo "slurm_cluster: the merged statistics differ from one machine's" >&2; exit 1; }
 echo "slurm_cluster: Monte Carlo statistics of the merged shards equal one machine's, bit for bit"
+
+# 4. Samples that end early: the tasks exit 5, the merge runs all the same.
+falling() { # DIR
+    setup "$1"
+    cat >"$1/dispersions.toml" <<'EOF'
+[[dispersion]]
+path = "vehicle.first_stage.engine[0].thrust_vac_n"
+distribution = "uniform"
+half_width_relative = 0.3
+EOF
+}
+falling "$work/one_falling"
+rc=0
+(cd "$work/one_falling" && post-opt batch problems/shuttle_ascent.toml \
+    --monte-carlo 2000 --dispersions dispersions.toml --seed 1 \
+    --jobs "$cpus" --quiet --out mc_one.jsonl) || rc=$?
+[ "$rc" -eq 5 ] || { echo "slurm_cluster: the falling Monte Carlo exited $rc, not 5" >&2; exit 1; }
+failed=$(sed -n 's/^ *"failed": *\([0-9]*\),*$/\1/p' "$work/one_falling/mc_one.summary.json")
+[ "${failed:-0}" -gt 0 ] || { echo "slurm_cluster: no sample fell" >&2; exit 1; }
+falling "$work/mc_falling"
+cd "$work/mc_falling"
+fit "$work/block3" 4 >montecarlo.sbatch
+bash "$work/block4"
+wait_idle 300
+[ -s results/mc.jsonl ] || { echo "slurm_cluster: with samples that end early the merge did not run" >&2; exit 1; }
+same_lines "$work/one_falling/mc_one.jsonl" results/mc.jsonl "Monte Carlo with samples ending early"
+cmp "$work/one_falling/mc_one.summary.json" results/mc.summary.json \
+    || { echo "slurm_cluster: the merged statistics (with failed samples) differ from one machine's" >&2; exit 1; }
+echo "slurm_cluster: $failed of 2000 samples ending early: tasks exit 5, the merge ran, statistics equal one machine's"
 echo "slurm_cluster: passed"
