@@ -185,3 +185,62 @@ fn ipopt_solves_the_shuttle_or_names_its_feature() {
         );
     }
 }
+
+/// A file whose `[optimize]` names IPOPT flies, evaluates and solves by
+/// another `--method` in a build without the feature; only a solve or a
+/// batch that would use IPOPT is refused, at the file's `method` key.
+#[test]
+fn a_file_naming_ipopt_is_refused_only_where_ipopt_would_run() {
+    let text = std::fs::read_to_string(common::repo("docs/example.toml"))
+        .unwrap()
+        .replacen("[optimize]", "[optimize]\nmethod = \"ipopt\"", 1);
+    let dir = std::env::temp_dir().join(format!("post-opt-ipopt-file-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("ipopt.toml");
+    std::fs::write(&file, &text).unwrap();
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("method = \"ipopt\""))
+        .unwrap()
+        + 1;
+    let run = |args: &[&str]| post_opt().args(args).arg(&file).output().unwrap();
+    for args in [
+        &["simulate"][..],
+        &["eval", "--describe"],
+        &["solve", "--method", "sqp"],
+    ] {
+        let o = run(args);
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let solve = run(&["solve"]);
+    let cases = dir.join("cases.csv");
+    std::fs::write(&cases, "launch.azimuth_deg\n90\n").unwrap();
+    let batch = post_opt()
+        .args(["batch", "--quiet", "--cases"])
+        .arg(&cases)
+        .arg("--out")
+        .arg(dir.join("out.jsonl"))
+        .arg(&file)
+        .output()
+        .unwrap();
+    if cfg!(feature = "ipopt") {
+        assert!(solve.status.success());
+        assert!(batch.status.success());
+    } else {
+        for o in [solve, batch] {
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{err}");
+            assert!(
+                err.contains(&format!("ipopt.toml:{line}:"))
+                    && err.contains("optimize.method")
+                    && err.contains("`--features ipopt`")
+                    && err.contains("--method chooses another"),
+                "{err}"
+            );
+        }
+    }
+}

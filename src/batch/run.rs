@@ -102,7 +102,10 @@ impl Batch {
         method: Option<Method>,
         warm_start: bool,
     ) -> Result<Batch, InputError> {
-        SimNlp::from_source(src)?;
+        let nlp = SimNlp::from_source(src)?;
+        if let (None, Some(e)) = (method, &nlp.method_unavailable) {
+            return Err(e.clone());
+        }
         Batch::checked(src, cases, method, warm_start)
     }
 

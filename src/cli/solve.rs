@@ -21,8 +21,10 @@ pub fn run(
 ) -> Result<Exit, CliError> {
     let nlp = SimNlp::from_path(file)?;
     let mut settings: Settings = nlp.settings.clone();
-    if let Some(m) = method {
-        settings.method = m;
+    match (method, &nlp.method_unavailable) {
+        (Some(m), _) => settings.method = m,
+        (None, Some(e)) => return Err(e.clone().into()),
+        (None, None) => {}
     }
     let print = |line: String| {
         if json {

@@ -44,6 +44,12 @@ impl SimNlp {
         };
         let opt: OptimizeFile = deserialize_at(&loc, &root(), value.clone())?;
         let settings = settings(&loc, &opt)?;
+        let method_unavailable = settings.method.unavailable().map(|why| {
+            loc.invalid(
+                &root().key("method"),
+                format!("{why}; --method chooses another"),
+            )
+        });
         if opt.variables.is_empty() {
             return Err(loc.invalid(&root(), "needs at least one [[optimize.variable]]"));
         }
@@ -100,6 +106,7 @@ impl SimNlp {
             record,
             prebuilt: None,
             settings,
+            method_unavailable,
             reuse: ReuseCache::default(),
             step_limit: std::sync::OnceLock::new(),
         };
@@ -191,7 +198,7 @@ fn settings(loc: &Locator, opt: &OptimizeFile) -> Result<Settings, InputError> {
     settings.fd_step = opt.fd_step.or(settings.fd_step);
     settings.max_step = opt.max_step.unwrap_or(settings.max_step);
     // The message starts with the setting it is about: point at that key.
-    settings.validate().map_err(|m| {
+    settings.validate_values().map_err(|m| {
         let key = m.split_whitespace().next().unwrap_or_default();
         if !key.is_empty() && key.chars().all(|c| c == '_' || c.is_ascii_lowercase()) {
             loc.invalid(&root().key(key), m)

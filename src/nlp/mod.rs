@@ -94,6 +94,10 @@ pub struct SimNlp {
     prebuilt: Option<Prebuilt>,
     /// Solver settings from the file.
     pub settings: Settings,
+    /// The file's `method` when this build cannot run it (IPOPT without
+    /// the feature), located: refused by what would solve with it, so the
+    /// file still flies, evaluates and solves by another `--method`.
+    pub method_unavailable: Option<InputError>,
     /// The runs last flown, to fly nearby points from.
     reuse: ReuseCache,
     /// Integration steps a point may fly: [`TRIAL_STEP_FACTOR`] times the

@@ -125,6 +125,11 @@ impl Settings {
         if let Some(why) = self.method.unavailable() {
             return Err(why);
         }
+        self.validate_values()
+    }
+
+    /// Checks the settings' numbers (not whether this build has the method).
+    pub fn validate_values(&self) -> Result<(), String> {
         if self.max_iterations == 0 {
             return Err("max_iterations must be at least 1".into());
         }
