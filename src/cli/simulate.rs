@@ -18,6 +18,26 @@ pub fn exit_of(run: &Run) -> Exit {
 }
 
 /// Writes the recorded trajectory of `run` as CSV.
+/// Refuses an output path that cannot be written, before any work: an
+/// existing folder, or a file in a folder that does not exist. `option`
+/// names it (`--csv`).
+pub fn writable(option: &str, path: &Path) -> Result<(), CliError> {
+    let why = if path.is_dir() {
+        "is a folder: give a file's path".to_string()
+    } else {
+        match path.parent() {
+            Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => {
+                format!("is in {}, which is not a folder that exists", dir.display())
+            }
+            _ => return Ok(()),
+        }
+    };
+    Err(CliError::Usage(format!(
+        "{option} {}: {why}",
+        path.display()
+    )))
+}
+
 pub fn write_csv(path: &Path, run: &Run) -> Result<(), CliError> {
     let file = std::fs::File::create(path).map_err(CliError::io(path))?;
     report::write_csv(run, std::io::BufWriter::new(file)).map_err(|e| CliError::Io {
@@ -44,6 +64,9 @@ pub fn check_optimize(file: &Path) -> Result<(), CliError> {
 pub fn run(file: &Path, csv: Option<&Path>, json: bool, plot: &PlotArgs) -> Result<Exit, CliError> {
     let problem = Problem::from_path(file)?;
     check_optimize(file)?;
+    if let Some(path) = csv {
+        writable("--csv", path)?;
+    }
     let source = problem.source.clone();
     let design = problem.design.clone();
     let with_design = |doc| report::with_design(doc, &design);

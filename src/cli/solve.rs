@@ -20,6 +20,12 @@ pub fn run(
     plot: &PlotArgs,
 ) -> Result<Exit, CliError> {
     let nlp = SimNlp::from_path(file)?;
+    if let Some(path) = write_solved {
+        simulate::writable("--write-solved", path)?;
+    }
+    if let Some(path) = csv {
+        simulate::writable("--csv", path)?;
+    }
     let mut settings: Settings = nlp.settings.clone();
     match (method, &nlp.method_unavailable) {
         (Some(m), _) => settings.method = m,
