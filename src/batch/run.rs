@@ -261,6 +261,9 @@ impl Batch {
             false,
             clock.elapsed().as_secs_f64(),
         );
+        if let Ok(run) = &flown.run {
+            record.notes.extend(nlp.ending_changes(run));
+        }
         if self.monte_carlo.is_some()
             && let (Ok(run), Ok(problem)) = (&flown.run, nlp.problem_at(&sol.x))
         {

@@ -50,7 +50,7 @@ pub fn run(
     let wall = start.elapsed().as_secs_f64();
     let wants_trajectory = csv.is_some() || plot.plot.is_some();
     let flown = nlp.fly(&sol.x, wants_trajectory);
-    let record = SolveRecord::new(
+    let mut record = SolveRecord::new(
         &nlp,
         &sol,
         settings.method,
@@ -59,6 +59,9 @@ pub fn run(
         true,
         wall,
     );
+    if let Ok(run) = &flown.run {
+        record.notes.extend(nlp.ending_changes(run));
+    }
     if let Some(path) = write_solved {
         let text = nlp
             .solved_toml(&sol.x, sol.status.name())

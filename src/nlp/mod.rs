@@ -323,6 +323,41 @@ impl SimNlp {
             .is_ok_and(|s| self.slots.iter().any(|l| l.iter().any(|(o, _)| *o == s)))
     }
 
+    /// Notes on the phases that end otherwise at `run` (the reported
+    /// point's) than at the start: a phase with several end conditions
+    /// that switched (a burn ending at burnout instead of at orbital
+    /// speed) changes what an objective or a constraint read at its end
+    /// means, and a solve can converge on that (a burnout mass is constant).
+    /// Flies the start once (nothing when it cannot be flown).
+    pub fn ending_changes(&self, run: &Run) -> Vec<String> {
+        let x0: Vec<f64> = self
+            .vars
+            .iter()
+            .map(|v| v.initial.clamp(v.lower, v.upper))
+            .collect();
+        let Ok(start) = self.run_at(&x0, false) else {
+            return Vec::new();
+        };
+        let kind = |r: &crate::sim::EndReason| match r {
+            crate::sim::EndReason::Event { index, .. } => Some(*index),
+            _ => None,
+        };
+        run.phases
+            .iter()
+            .filter_map(|p| {
+                let s = start.phases.iter().find(|s| s.name == p.name)?;
+                let same = std::mem::discriminant(&p.reason) == std::mem::discriminant(&s.reason)
+                    && kind(&p.reason) == kind(&s.reason);
+                (!same).then(|| {
+                    format!(
+                        "phase '{}' ends by {} at the reported point but by {} at the start: what is read at its end may mean something else now",
+                        p.name, p.reason, s.reason
+                    )
+                })
+            })
+            .collect()
+    }
+
     /// Target or bound of each constraint.
     pub fn constraint_targets(&self) -> Vec<f64> {
         self.cons.iter().map(|(_, f)| f.bound()).collect()
