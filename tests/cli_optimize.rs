@@ -144,6 +144,19 @@ fn an_unknown_method_lists_them_all() {
 }
 
 #[test]
+fn a_method_named_twice_in_compare_is_refused() {
+    let out = post_opt()
+        .args(["compare", "--methods", "sqp, pgm,sqp"])
+        .arg(common::repo("docs/example.toml"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--methods: 'sqp' is given twice"), "{err}");
+    assert!(out.stdout.is_empty(), "nothing was solved");
+}
+
+#[test]
 fn slsqp_solves_the_shuttle_from_the_cli() {
     let out = post_opt()
         .args(["solve", "--json", "--method", "slsqp"])

@@ -314,3 +314,46 @@ fn a_vehicle_whose_masses_add_up_past_the_largest_number_is_refused() {
         "{e}"
     );
 }
+
+/// `[optimize]` numbers: a count below zero and zero are told apart, and a
+/// tolerance or scale that is not a number says so.
+#[test]
+fn optimize_settings_say_what_is_wrong_with_the_number() {
+    let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
+    let err = |from: &str, to: &str| {
+        let bad = text.replacen(from, to, 1);
+        assert_ne!(bad, text);
+        let file = common::parse(&bad).1;
+        match post_opt::nlp::SimNlp::new("shuttle.toml", &bad, &file) {
+            Ok(_) => panic!("accepted {to}"),
+            Err(e) => e.to_string(),
+        }
+    };
+    let e = err("max_iterations = 300", "max_iterations = -5");
+    assert!(
+        e.contains("optimize.max_iterations: expected a whole number, not negative"),
+        "{e}"
+    );
+    let e = err("max_iterations = 300", "max_iterations = 0");
+    assert!(e.contains("max_iterations must be at least 1"), "{e}");
+    let e = err("tolerance = 0.5", "tolerance = nan");
+    assert!(
+        e.contains("optimize.constraint[0].tolerance: must be a positive number, not nan"),
+        "{e}"
+    );
+    let e = err("tolerance = 0.5", "tolerance = -0.5");
+    assert!(e.contains("tolerance: must be positive, not -0.5"), "{e}");
+    let e = err(
+        "scale = 1.0                 #",
+        "scale = 0.0                 #",
+    );
+    assert!(
+        e.contains("optimize.objective.scale: must be positive, not 0"),
+        "{e}"
+    );
+    let e = err("optimality_tolerance = 0.1", "optimality_tolerance = nan");
+    assert!(
+        e.contains("optimality_tolerance must be a positive number, not nan"),
+        "{e}"
+    );
+}

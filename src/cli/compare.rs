@@ -22,11 +22,21 @@ fn methods_of(list: &str) -> Result<(Vec<Method>, Vec<String>), CliError> {
         let notes = lack.iter().filter_map(|m| m.unavailable()).collect();
         return Ok((have, notes));
     }
-    let methods = list
+    let methods: Vec<Method> = list
         .split(',')
         .map(|m| parse_method(m.trim()))
         .collect::<Result<_, _>>()
         .map_err(|m| CliError::Usage(format!("--methods: {m}")))?;
+    if let Some((_, m)) = methods
+        .iter()
+        .enumerate()
+        .find(|(i, m)| methods[..*i].contains(m))
+    {
+        return Err(CliError::Usage(format!(
+            "--methods: '{}' is given twice (each method runs once)",
+            m.name()
+        )));
+    }
     Ok((methods, Vec::new()))
 }
 

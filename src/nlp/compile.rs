@@ -186,6 +186,17 @@ impl SimNlp {
     }
 }
 
+/// "must be positive", saying so when the value is not a number at all.
+fn positive(x: f64) -> String {
+    if x.is_nan() {
+        "must be a positive number, not nan".into()
+    } else if x.is_infinite() {
+        format!("must be a positive finite number, not {x}")
+    } else {
+        format!("must be positive, not {x}")
+    }
+}
+
 /// The solver settings `[optimize]` gives, over the defaults.
 fn settings(loc: &Locator, opt: &OptimizeFile) -> Result<Settings, InputError> {
     let mut settings = Settings::default();
@@ -324,7 +335,7 @@ fn variable(
         .typical
         .unwrap_or(if initial != 0.0 { initial.abs() } else { 1.0 });
     if !(typical > 0.0 && typical.is_finite()) {
-        return Err(loc.invalid(&p.key("typical"), "must be positive"));
+        return Err(loc.invalid(&p.key("typical"), positive(typical)));
     }
     Ok((
         linked,
@@ -396,8 +407,8 @@ fn objective(
             }
             let slot = Slot::address(file, path)
                 .map_err(|m| loc.invalid(&at, format!("'{path}': {m}")))?;
-            if o.scale.is_some_and(|s| s.is_nan() || s <= 0.0) {
-                return Err(loc.invalid(&p.key("scale"), "must be positive"));
+            if let Some(s) = o.scale.filter(|s| !(*s > 0.0)) {
+                return Err(loc.invalid(&p.key("scale"), positive(s)));
             }
             return Ok((
                 ObjectiveOutput::Path(slot, path.clone()),
@@ -454,8 +465,8 @@ fn objective(
         (Some(ph), None, None) => (At::PhaseEnd(ph.clone()), format!("{} at {ph}", var.key())),
         (None, None, None) => (At::Final, format!("{} (final)", var.key())),
     };
-    if o.scale.is_some_and(|s| s.is_nan() || s <= 0.0) {
-        return Err(loc.invalid(&p.key("scale"), "must be positive"));
+    if let Some(s) = o.scale.filter(|s| !(*s > 0.0)) {
+        return Err(loc.invalid(&p.key("scale"), positive(s)));
     }
     Ok((
         ObjectiveOutput::State(Output { var, at }),
@@ -532,8 +543,8 @@ fn constraint(
             (None, None) => At::Final,
         };
         let tol = c.tolerance.unwrap_or(1e-6 * bound.abs().max(1.0));
-        if tol.is_nan() || tol <= 0.0 {
-            return Err(loc.invalid(&p.key("tolerance"), "must be positive"));
+        if !(tol > 0.0) {
+            return Err(loc.invalid(&p.key("tolerance"), positive(tol)));
         }
         let kind = if matches!(form, ConForm::Eq(_)) {
             ConKind::Eq

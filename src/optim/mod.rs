@@ -133,12 +133,17 @@ impl Settings {
         if self.max_iterations == 0 {
             return Err("max_iterations must be at least 1".into());
         }
-        if self.optimality_tolerance.is_nan() || self.optimality_tolerance <= 0.0 {
-            return Err("optimality_tolerance must be positive".into());
-        }
-        if self.max_step.is_nan() || self.max_step <= 0.0 {
-            return Err("max_step must be positive".into());
-        }
+        let positive = |name: &str, x: f64| {
+            if x.is_nan() {
+                Err(format!("{name} must be a positive number, not nan"))
+            } else if x <= 0.0 {
+                Err(format!("{name} must be positive, not {x}"))
+            } else {
+                Ok(())
+            }
+        };
+        positive("optimality_tolerance", self.optimality_tolerance)?;
+        positive("max_step", self.max_step)?;
         if self.fd_step.is_some_and(|h| !(h > 0.0 && h < 0.1)) {
             return Err("fd_step must be in (0, 0.1)".into());
         }

@@ -410,7 +410,7 @@ fn expected_words(expected: &str) -> String {
     let words = match expected {
         "f64" | "f32" => "a number",
         "i8" | "i16" | "i32" | "i64" | "i128" | "isize" => "a whole number",
-        "u8" | "u16" | "u32" | "u64" | "u128" | "usize" => "a whole number, 0 or more",
+        "u8" | "u16" | "u32" | "u64" | "u128" | "usize" => "a whole number, not negative",
         "a boolean" => "true or false",
         "a string" | "string only" => "a string",
         "a sequence" => "an array",
