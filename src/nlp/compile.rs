@@ -407,7 +407,7 @@ fn objective(
             }
             let slot = Slot::address(file, path)
                 .map_err(|m| loc.invalid(&at, format!("'{path}': {m}")))?;
-            if let Some(s) = o.scale.filter(|s| !(*s > 0.0)) {
+            if let Some(s) = o.scale.filter(|s| s.is_nan() || *s <= 0.0) {
                 return Err(loc.invalid(&p.key("scale"), positive(s)));
             }
             return Ok((
@@ -465,7 +465,7 @@ fn objective(
         (Some(ph), None, None) => (At::PhaseEnd(ph.clone()), format!("{} at {ph}", var.key())),
         (None, None, None) => (At::Final, format!("{} (final)", var.key())),
     };
-    if let Some(s) = o.scale.filter(|s| !(*s > 0.0)) {
+    if let Some(s) = o.scale.filter(|s| s.is_nan() || *s <= 0.0) {
         return Err(loc.invalid(&p.key("scale"), positive(s)));
     }
     Ok((
@@ -543,7 +543,7 @@ fn constraint(
             (None, None) => At::Final,
         };
         let tol = c.tolerance.unwrap_or(1e-6 * bound.abs().max(1.0));
-        if !(tol > 0.0) {
+        if tol.is_nan() || tol <= 0.0 {
             return Err(loc.invalid(&p.key("tolerance"), positive(tol)));
         }
         let kind = if matches!(form, ConForm::Eq(_)) {
