@@ -94,3 +94,20 @@ fn a_stdin_that_cannot_be_read_is_an_error_not_a_silent_end() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("stdin: "), "{err}");
 }
+
+/// A point whose flight falls back says where: the phase it ended in and
+/// when, beside the phase the objective is read at.
+#[test]
+fn a_point_that_falls_back_says_in_which_phase_and_when() {
+    let (answers, status) =
+        serve(b"{\"x\": [-4.0, -75.0, -0.1]}\n{\"x\": [-4.0, -75.0, -0.1], \"jacobian\": true}\n");
+    assert!(status.success());
+    for a in &answers {
+        assert_eq!(a["ok"], false, "{a}");
+        assert_eq!(
+            a["error"],
+            "phase 'upper_burn' was not reached (ground_impact in phase 'gravity_turn' at t = 123.9 s)",
+            "{a}"
+        );
+    }
+}

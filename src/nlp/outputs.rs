@@ -98,7 +98,7 @@ impl Output {
                 if run.status != RunStatus::Completed {
                     return Err(EvalError(format!(
                         "the flight ended early ({})",
-                        run.status.name()
+                        ended_early(run)
                     )));
                 }
                 Ok(run.final_state().map_or(f64::NAN, |s| s.values[idx]) * scale)
@@ -107,7 +107,7 @@ impl Output {
                 let s = run.phase_end(ph).ok_or_else(|| {
                     EvalError(format!(
                         "phase '{ph}' was not reached ({})",
-                        run.status.name()
+                        ended_early(run)
                     ))
                 })?;
                 Ok(s.values[idx] * scale)
@@ -408,5 +408,19 @@ mod tests {
             err < 0.3 * err_raw,
             "mean error {err} vs sampled {err_raw} (×1000)"
         );
+    }
+}
+
+/// How and where a run that did not complete ended: its status, the phase
+/// it ended in and when (`ground_impact in phase 'boost' at t = 84.2 s`).
+fn ended_early(run: &Run) -> String {
+    match run.phases.last() {
+        Some(p) => format!(
+            "{} in phase '{}' at t = {:.1} s",
+            run.status.name(),
+            p.name,
+            p.end.get(crate::state::Var::Time)
+        ),
+        None => run.status.name().to_string(),
     }
 }
