@@ -295,6 +295,20 @@ fn path_extreme(pts: &[(f64, f64)], max: bool) -> f64 {
     sign * best
 }
 
+/// How and where a run that did not complete ended: its status, the phase
+/// it ended in and when (`ground_impact in phase 'boost' at t = 84.2 s`).
+fn ended_early(run: &Run) -> String {
+    match run.phases.last() {
+        Some(p) => format!(
+            "{} in phase '{}' at t = {:.1} s",
+            run.status.name(),
+            p.name,
+            p.end.get(crate::state::Var::Time)
+        ),
+        None => run.status.name().to_string(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::{MAX_HUMPS, hump_dips, path_extreme};
@@ -408,19 +422,5 @@ mod tests {
             err < 0.3 * err_raw,
             "mean error {err} vs sampled {err_raw} (×1000)"
         );
-    }
-}
-
-/// How and where a run that did not complete ended: its status, the phase
-/// it ended in and when (`ground_impact in phase 'boost' at t = 84.2 s`).
-fn ended_early(run: &Run) -> String {
-    match run.phases.last() {
-        Some(p) => format!(
-            "{} in phase '{}' at t = {:.1} s",
-            run.status.name(),
-            p.name,
-            p.end.get(crate::state::Var::Time)
-        ),
-        None => run.status.name().to_string(),
     }
 }
