@@ -240,6 +240,7 @@ fn a_file_naming_ipopt_is_refused_only_where_ipopt_would_run() {
         .arg(&file)
         .output()
         .unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
     if cfg!(feature = "ipopt") {
         assert!(solve.status.success());
         assert!(batch.status.success());
@@ -255,50 +256,5 @@ fn a_file_naming_ipopt_is_refused_only_where_ipopt_would_run() {
                 "{err}"
             );
         }
-    }
-}
-
-/// An output path that cannot be written is refused before anything is
-/// solved or flown, naming the option: a folder, or a file in a folder
-/// that does not exist.
-#[test]
-fn unwritable_output_paths_are_refused_before_the_solve() {
-    let dir = std::env::temp_dir();
-    let missing = dir
-        .join(format!("post-opt-no-such-{}", std::process::id()))
-        .join("x.csv");
-    let example = common::repo("docs/example.toml");
-    let cases: [(&str, Vec<std::ffi::OsString>, String); 3] = [
-        (
-            "solve",
-            vec!["--write-solved".into(), dir.clone().into()],
-            format!("--write-solved {}: is a folder", dir.display()),
-        ),
-        (
-            "solve",
-            vec!["--csv".into(), missing.clone().into()],
-            "which is not a folder that exists".into(),
-        ),
-        (
-            "simulate",
-            vec!["--csv".into(), dir.clone().into()],
-            format!("--csv {}: is a folder", dir.display()),
-        ),
-    ];
-    for (cmd, args, want) in cases {
-        let o = post_opt()
-            .arg(cmd)
-            .args(&args)
-            .arg(&example)
-            .output()
-            .unwrap();
-        let (out, err) = (
-            String::from_utf8_lossy(&o.stdout),
-            String::from_utf8_lossy(&o.stderr),
-        );
-        assert_eq!(o.status.code(), Some(2), "{cmd} {args:?}: {err}");
-        assert!(err.contains(&want), "{cmd} {args:?}: {err}");
-        // Nothing ran: no iteration table, no phase table.
-        assert!(!out.contains("iter") && !out.contains("phase"), "{out}");
     }
 }

@@ -44,3 +44,49 @@ fn a_phase_ending_by_another_condition_than_at_the_start_is_noted() {
         assert!(nlp.ending_changes(&run).is_empty(), "{f}");
     }
 }
+
+/// `solve` (text and JSON) and a batch line carry the note: a user's
+/// three-stage launcher whose solve moves its upper stage from ending at
+/// circular speed to burnout (and "converges" on the constant burnout mass).
+#[test]
+fn solve_and_batch_carry_the_note() {
+    let file = common::data("three_stage_switching_end.toml");
+    let note = "phase 's3_burn' ends by propellant_mass_kg = 0 at the reported point but by circular_speed_error_mps = 0 at the start";
+    let exe = env!("CARGO_BIN_EXE_post-opt");
+    let json = std::process::Command::new(exe)
+        .args(["solve", "--json"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    let doc: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    let notes: Vec<&str> = doc["notes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|n| n.as_str())
+        .collect();
+    assert!(notes.iter().any(|n| n.starts_with(note)), "{notes:?}");
+    let text = std::process::Command::new(exe)
+        .arg("solve")
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&text.stdout).contains(&format!("note: {note}")));
+    let dir = std::env::temp_dir().join(format!("post-opt-endings-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases = dir.join("cases.csv");
+    std::fs::write(&cases, "launch.azimuth_deg\n60\n").unwrap();
+    let out = dir.join("out.jsonl");
+    let o = std::process::Command::new(exe)
+        .args(["batch", "--quiet", "--cases"])
+        .arg(&cases)
+        .arg("--out")
+        .arg(&out)
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let line = std::fs::read_to_string(&out).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(line.contains(note), "{line}");
+}

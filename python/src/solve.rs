@@ -72,7 +72,7 @@ pub fn solve(nlp: SimNlp, settings: Settings, record: bool, source: String) -> S
     let sol = optim::solve(&nlp, &settings, &mut |_| {});
     let wall = start.elapsed().as_secs_f64();
     let flown = nlp.fly(&sol.x, record);
-    let rec = SolveRecord::new(
+    let mut rec = SolveRecord::new(
         &nlp,
         &sol,
         settings.method,
@@ -81,6 +81,10 @@ pub fn solve(nlp: SimNlp, settings: Settings, record: bool, source: String) -> S
         true,
         wall,
     );
+    // As `post-opt solve` notes them.
+    if let Ok(run) = &flown.run {
+        rec.notes.extend(nlp.ending_changes(run));
+    }
     let solved_toml = nlp
         .solved_toml(&sol.x, sol.status.name())
         .map_err(|e| e.to_string());

@@ -12,6 +12,8 @@ import pytest
 REPO = pathlib.Path(__file__).resolve().parents[2]
 SHUTTLE = REPO / "problems" / "shuttle_ascent.toml"
 EXAMPLE = REPO / "docs" / "example.toml"
+# A user's launcher whose solve moves its upper stage's ending (a note says so).
+SWITCHING = REPO / "tests" / "data" / "three_stage_switching_end.toml"
 
 
 def _exe():

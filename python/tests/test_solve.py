@@ -3,7 +3,7 @@
 import pytest
 
 import post_opt
-from conftest import EXAMPLE, SHUTTLE, same
+from conftest import EXAMPLE, SHUTTLE, SWITCHING, same
 
 # What differs between two runs of one solve.
 CLOCK = {"wall_time_s"}
@@ -13,7 +13,9 @@ def record(d):
     return {k: v for k, v in d.items() if k not in CLOCK}
 
 
-@pytest.mark.parametrize("path, method", [(SHUTTLE, None), (EXAMPLE, "pgm")])
+@pytest.mark.parametrize(
+    "path, method", [(SHUTTLE, None), (EXAMPLE, "pgm"), (SWITCHING, None)]
+)
 def test_a_solve_is_the_clis(path, method, cli_json):
     args = ["solve", path, "--json"] + (["--method", method] if method else [])
     doc = cli_json(*args)
@@ -26,6 +28,11 @@ def test_a_solve_is_the_clis(path, method, cli_json):
     assert same(result.history, doc["history"])
     assert same(result.final, doc["final"])
     assert same(record(result.to_dict()), record(doc))
+    if path == SWITCHING:
+        assert any(
+            n.startswith("phase 's3_burn' ends by propellant_mass_kg = 0")
+            for n in result.to_dict()["notes"]
+        )
 
 
 def test_the_shuttle_solve_has_the_readmes_figures():

@@ -139,9 +139,6 @@ impl Batch {
             // Every sample starts from the nominal solution; each shard
             // solves it again, to the same bits.
             let nlp = SimNlp::from_source(src)?;
-            if let (None, Some(e)) = (method, &nlp.method_unavailable) {
-                return Err(e.clone());
-            }
             let mut settings = nlp.settings.clone();
             if let Some(m) = method {
                 settings.method = m;

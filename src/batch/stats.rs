@@ -350,8 +350,12 @@ mod tests {
         contiguous_longitudes("final.latitude_deg", &mut ys);
         assert_eq!(ys, [179.8, -179.9]);
         // A launch longitude given as 279.4 stays there.
-        let mut zs = vec![279.4, 279.5, 279.3];
+        let mut zs = vec![279.4, 279.5, 279.3, -80.61];
         contiguous_longitudes("launch.longitude_deg", &mut zs);
-        assert!((zs[1] - 279.5).abs() < 1e-12 && (zs[2] - 279.3).abs() < 1e-12);
+        assert_eq!(zs, [279.4, 279.5, 279.3, 279.39]);
+        // Values within ±180° of the first keep their bits.
+        let mut ws = vec![-80.61, -80.6, 99.0, -179.9];
+        contiguous_longitudes("final.longitude_deg", &mut ws);
+        assert_eq!(ws, [-80.61, -80.6, 99.0, -179.9]);
     }
 }

@@ -8,7 +8,7 @@ use post_opt::nlp::Source;
 use post_opt::optim::Method;
 
 use super::args::{MonteCarloArgs, PlotArgs};
-use super::{CliError, Exit, figures};
+use super::{CliError, Exit, figures, simulate};
 
 /// Figure options of `batch`.
 pub struct BatchPlot {
@@ -46,6 +46,12 @@ pub fn run(
     }
     if fig.args.plot.is_some() && opts.out.is_none() {
         return Err(usage("--plot needs --out (the figure is drawn from it)"));
+    }
+    if let Some(p) = &opts.csv {
+        simulate::writable("--csv", p)?;
+    }
+    if let Some(p) = &mc.summary {
+        simulate::writable("--summary", p)?;
     }
     let monte_carlo = mc.monte_carlo.is_some() || mc.dispersions.is_some();
     let batch = if monte_carlo {
@@ -160,6 +166,9 @@ pub fn run(
 }
 
 pub fn merge(inputs: &[PathBuf], out: &Path, csv: Option<&Path>) -> Result<Exit, CliError> {
+    if let Some(c) = csv {
+        simulate::writable("--csv", c)?;
+    }
     let paths: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
     let total = batch::merge(&paths, out)?;
     let (lines, _) = batch::read_lines(out)?;

@@ -17,7 +17,6 @@ pub fn exit_of(run: &Run) -> Exit {
     }
 }
 
-/// Writes the recorded trajectory of `run` as CSV.
 /// Refuses an output path that cannot be written, before any work: an
 /// existing folder, or a file in a folder that does not exist. `option`
 /// names it (`--csv`).
@@ -38,6 +37,7 @@ pub fn writable(option: &str, path: &Path) -> Result<(), CliError> {
     )))
 }
 
+/// Writes the recorded trajectory of `run` as CSV.
 pub fn write_csv(path: &Path, run: &Run) -> Result<(), CliError> {
     let file = std::fs::File::create(path).map_err(CliError::io(path))?;
     report::write_csv(run, std::io::BufWriter::new(file)).map_err(|e| CliError::Io {

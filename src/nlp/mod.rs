@@ -338,7 +338,8 @@ impl SimNlp {
         let Ok(start) = self.run_at(&x0, false) else {
             return Vec::new();
         };
-        let kind = |r: &crate::sim::EndReason| match r {
+        // A flight that fell back or ran out of time says so already.
+        let condition = |r: &crate::sim::EndReason| match r {
             crate::sim::EndReason::Event { index, .. } => Some(*index),
             _ => None,
         };
@@ -346,9 +347,8 @@ impl SimNlp {
             .iter()
             .filter_map(|p| {
                 let s = start.phases.iter().find(|s| s.name == p.name)?;
-                let same = std::mem::discriminant(&p.reason) == std::mem::discriminant(&s.reason)
-                    && kind(&p.reason) == kind(&s.reason);
-                (!same).then(|| {
+                let (now, then) = (condition(&p.reason)?, condition(&s.reason)?);
+                (now != then).then(|| {
                     format!(
                         "phase '{}' ends by {} at the reported point but by {} at the start: what is read at its end may mean something else now",
                         p.name, p.reason, s.reason

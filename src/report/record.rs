@@ -679,8 +679,9 @@ pub fn contiguous_longitudes(key: &str, values: &mut [f64]) {
     let Some(reference) = values.iter().copied().find(|x| x.is_finite()) else {
         return;
     };
+    // Whole turns only: a value already within ±180° keeps its bits.
     for x in values.iter_mut().filter(|x| x.is_finite()) {
-        *x = reference + (*x - reference + 180.0).rem_euclid(360.0) - 180.0;
+        *x -= 360.0 * ((*x - reference) / 360.0).round();
     }
 }
 
