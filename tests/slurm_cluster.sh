@@ -156,16 +156,22 @@ esac
 post-opt merge results/shard_*.jsonl --out results/all.jsonl
 same_lines "$work/one/one.jsonl" results/all.jsonl "cancelled and requeued task"
 
+# The README's Monte Carlo array in DIR (set up already) and its merge:
+# lines and statistics equal those of ONE (one machine's folder).
+mc_array() { # DIR ONE WHAT
+    cd "$1"
+    fit "$work/block3" 4 >montecarlo.sbatch
+    bash "$work/block4"
+    wait_idle 300
+    [ -s results/mc.jsonl ] || { echo "slurm_cluster: $3: the merge job wrote no results/mc.jsonl" >&2; exit 1; }
+    same_lines "$2/mc_one.jsonl" results/mc.jsonl "$3"
+    cmp "$2/mc_one.summary.json" results/mc.summary.json \
+        || { echo "slurm_cluster: $3: the merged statistics differ from one machine's" >&2; exit 1; }
+}
+
 # 3. The Monte Carlo array and its merge.
 setup "$work/mc"
-cd "$work/mc"
-fit "$work/block3" 4 >montecarlo.sbatch
-bash "$work/block4"
-wait_idle 300
-[ -s results/mc.jsonl ] || { echo "slurm_cluster: the merge job wrote no results/mc.jsonl" >&2; exit 1; }
-same_lines "$work/one/mc_one.jsonl" results/mc.jsonl "Monte Carlo over 4 array tasks"
-cmp "$work/one/mc_one.summary.json" results/mc.summary.json \
-    || { echo "slurm_cluster: the merged statistics differ from one machine's" >&2; exit 1; }
+mc_array "$work/mc" "$work/one" "Monte Carlo over 4 array tasks"
 echo "slurm_cluster: Monte Carlo statistics of the merged shards equal one machine's, bit for bit"
 
 # 4. Samples that end early: the tasks exit 5, the merge runs all the same.
@@ -187,13 +193,6 @@ rc=0
 failed=$(sed -n 's/^ *"failed": *\([0-9]*\),*$/\1/p' "$work/one_falling/mc_one.summary.json")
 [ "${failed:-0}" -gt 0 ] || { echo "slurm_cluster: no sample fell" >&2; exit 1; }
 falling "$work/mc_falling"
-cd "$work/mc_falling"
-fit "$work/block3" 4 >montecarlo.sbatch
-bash "$work/block4"
-wait_idle 300
-[ -s results/mc.jsonl ] || { echo "slurm_cluster: with samples that end early the merge did not run" >&2; exit 1; }
-same_lines "$work/one_falling/mc_one.jsonl" results/mc.jsonl "Monte Carlo with samples ending early"
-cmp "$work/one_falling/mc_one.summary.json" results/mc.summary.json \
-    || { echo "slurm_cluster: the merged statistics (with failed samples) differ from one machine's" >&2; exit 1; }
+mc_array "$work/mc_falling" "$work/one_falling" "Monte Carlo with samples ending early"
 echo "slurm_cluster: $failed of 2000 samples ending early: tasks exit 5, the merge ran, statistics equal one machine's"
 echo "slurm_cluster: passed"

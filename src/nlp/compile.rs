@@ -130,12 +130,7 @@ impl SimNlp {
         if !self.cons.iter().any(splittable) {
             return;
         }
-        let x0: Vec<f64> = self
-            .vars
-            .iter()
-            .map(|v| v.initial.clamp(v.lower, v.upper))
-            .collect();
-        let Ok(run) = self.run_at(&x0, true) else {
+        let Ok(run) = self.run_at(&self.start_point(), true) else {
             return;
         };
         let (mut cons, mut info) = (Vec::new(), Vec::new());

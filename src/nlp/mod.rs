@@ -267,10 +267,19 @@ impl SimNlp {
     /// Named output values of the run of `x`: the objective (user sense)
     /// and each constraint's value, in the units of their keys.
     pub fn outputs(&self, x: &[f64], run: &Run) -> Result<(Option<f64>, Vec<f64>), EvalError> {
+        self.outputs_by(run, |slot, path| self.path_value(x, slot, path))
+    }
+
+    /// The outputs of `run`, an objective on a problem path read by `path`.
+    fn outputs_by(
+        &self,
+        run: &Run,
+        path: impl Fn(&Slot, &str) -> Result<f64, EvalError>,
+    ) -> Result<(Option<f64>, Vec<f64>), EvalError> {
         let obj = match &self.objective {
             None => None,
             Some((ObjectiveOutput::State(o), _)) => Some(o.value(run)?),
-            Some((ObjectiveOutput::Path(slot, path), _)) => Some(self.path_value(x, slot, path)?),
+            Some((ObjectiveOutput::Path(slot, p), _)) => Some(path(slot, p)?),
         };
         let cons = self
             .cons
@@ -278,6 +287,14 @@ impl SimNlp {
             .map(|(o, _)| o.value(run))
             .collect::<Result<Vec<_>, _>>()?;
         Ok((obj, cons))
+    }
+
+    /// The start: each variable's initial value within its bounds.
+    pub(crate) fn start_point(&self) -> Vec<f64> {
+        self.vars
+            .iter()
+            .map(|v| v.initial.clamp(v.lower, v.upper))
+            .collect()
     }
 
     /// Whether reading the outputs needs the recorded trajectory (a path
@@ -304,17 +321,7 @@ impl SimNlp {
         file: &ProblemFile,
         run: &Run,
     ) -> Result<(Option<f64>, Vec<f64>), EvalError> {
-        let obj = match &self.objective {
-            None => None,
-            Some((ObjectiveOutput::State(o), _)) => Some(o.value(run)?),
-            Some((ObjectiveOutput::Path(slot, path), _)) => Some(path_value_in(file, slot, path)?),
-        };
-        let cons = self
-            .cons
-            .iter()
-            .map(|(o, _)| o.value(run))
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok((obj, cons))
+        self.outputs_by(run, |slot, path| path_value_in(file, slot, path))
     }
 
     /// Whether `path` names a field some variable sets (however it is spelled).
@@ -330,12 +337,7 @@ impl SimNlp {
     /// means, and a solve can converge on that (a burnout mass is constant).
     /// Flies the start once (nothing when it cannot be flown).
     pub fn ending_changes(&self, run: &Run) -> Vec<String> {
-        let x0: Vec<f64> = self
-            .vars
-            .iter()
-            .map(|v| v.initial.clamp(v.lower, v.upper))
-            .collect();
-        let Ok(start) = self.run_at(&x0, false) else {
+        let Ok(start) = self.run_at(&self.start_point(), false) else {
             return Vec::new();
         };
         // A flight that fell back or ran out of time says so already.

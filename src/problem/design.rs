@@ -252,6 +252,21 @@ fn parse(text: &str) -> Result<Expr, String> {
 /// The expression with every bare name in braces, so that exmex reads it
 /// as one variable whatever it begins with (`max_q` would otherwise be its
 /// operator `max` and `_q`); functions (a name before `(`) and constants
+/// Where the number starting at `i` of `b` ends: digits and points, and an
+/// exponent (`e`/`E` followed by a digit or a sign).
+fn number_end(b: &[u8], mut i: usize) -> usize {
+    while i < b.len()
+        && (b[i].is_ascii_digit()
+            || b[i] == b'.'
+            || ((b[i] == b'e' || b[i] == b'E')
+                && b.get(i + 1)
+                    .is_some_and(|n| n.is_ascii_digit() || *n == b'+' || *n == b'-')))
+    {
+        i += if b[i] == b'e' || b[i] == b'E' { 2 } else { 1 };
+    }
+    i
+}
+
 /// stay as written.
 fn braced(text: &str) -> String {
     let constants: Vec<String> = FloatOpsFactory::<f64>::make()
@@ -270,15 +285,7 @@ fn braced(text: &str) -> String {
             i = end;
         } else if c.is_ascii_digit() || c == b'.' {
             let start = i;
-            while i < b.len()
-                && (b[i].is_ascii_digit()
-                    || b[i] == b'.'
-                    || ((b[i] == b'e' || b[i] == b'E')
-                        && b.get(i + 1)
-                            .is_some_and(|n| n.is_ascii_digit() || *n == b'+' || *n == b'-')))
-            {
-                i += if b[i] == b'e' || b[i] == b'E' { 2 } else { 1 };
-            }
+            i = number_end(b, i);
             out.push_str(&text[start..i]);
         } else if c.is_ascii_alphabetic() || c == b'_' {
             let start = i;
@@ -369,15 +376,7 @@ fn misread(text: &str) -> Option<String> {
             continue;
         } else if b[i].is_ascii_digit() || b[i] == b'.' {
             // A number (with its exponent) directly before a parenthesis.
-            while i < b.len()
-                && (b[i].is_ascii_digit()
-                    || b[i] == b'.'
-                    || ((b[i] == b'e' || b[i] == b'E')
-                        && b.get(i + 1)
-                            .is_some_and(|n| n.is_ascii_digit() || *n == b'+' || *n == b'-')))
-            {
-                i += if b[i] == b'e' || b[i] == b'E' { 2 } else { 1 };
-            }
+            i = number_end(b, i);
             let mut k = i;
             while k < b.len() && b[k].is_ascii_whitespace() {
                 k += 1;
