@@ -508,6 +508,64 @@ fn pgm_solves_hock_schittkowski_71() {
     assert!(sol.iterations <= 100, "{} iterations", sol.iterations);
 }
 
+/// min ½ xᵀAx − bᵀx s.t. Σx = 1, A = H diag(1, 10, 100, 1000) H with H the
+/// Householder reflection of (1, 2, 3, 4): a narrow valley at 45° to every
+/// axis, which no diagonal weighting straightens. x* and f* from the KKT
+/// system solved by numpy.
+fn rotated_valley() -> Analytic {
+    Analytic {
+        vars: (0..4).map(|j| var(&format!("x{j}"), 0.0)).collect(),
+        cons: vec![con("sum", ConKind::Eq)],
+        obj: minimize("f"),
+        f: |x| {
+            let v = [1.0, 2.0, 3.0, 4.0];
+            let reflect = |y: &[f64]| -> Vec<f64> {
+                let k = 2.0 * (0..4).map(|j| v[j] * y[j]).sum::<f64>() / 30.0;
+                (0..4).map(|j| y[j] - k * v[j]).collect()
+            };
+            let hx = reflect(x);
+            let d: Vec<f64> = [1.0, 10.0, 100.0, 1000.0]
+                .iter()
+                .zip(&hx)
+                .map(|(l, y)| l * y)
+                .collect();
+            let ax = reflect(&d);
+            let b = [1.0, -1.0, 2.0, 0.5];
+            let f = (0..4).map(|j| 0.5 * x[j] * ax[j] - b[j] * x[j]).sum();
+            (f, vec![x.iter().sum::<f64>() - 1.0])
+        },
+    }
+}
+
+#[test]
+fn pgm_follows_a_narrow_valley() {
+    // Along the projected gradient alone PGM zig-zags across the valley
+    // with ever shorter steps: it stalled after 168 iterations with x off
+    // by 3e-4. Conjugate directions take it down the valley (measured: 31
+    // iterations, x within 7.5e-6).
+    let x_star = [
+        2.316_475_555_555_555_4,
+        -0.575_567_407_407_407_3,
+        -0.341_721_481_481_481_46,
+        -0.399_186_666_666_666_2,
+    ];
+    let sol = optim::solve(&rotated_valley(), &settings(Method::Pgm), &mut |_| {});
+    assert_optimum(
+        "valley PGM",
+        &sol,
+        (&x_star, 1.815_867_037_037_066_6),
+        (1e-4, 1e-8),
+    );
+    assert!(sol.iterations <= 50, "{} iterations", sol.iterations);
+    let sol = optim::solve(&rotated_valley(), &settings(Method::Sqp), &mut |_| {});
+    assert_optimum(
+        "valley SQP",
+        &sol,
+        (&x_star, 1.815_867_037_037_066_6),
+        (1e-5, 1e-9),
+    );
+}
+
 #[test]
 fn sqp_solves_hock_schittkowski_35() {
     let x_star = [4.0 / 3.0, 7.0 / 9.0, 4.0 / 9.0];

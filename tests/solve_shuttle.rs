@@ -127,6 +127,49 @@ fn pgm_converges_near_the_sqp_optimum() {
     );
 }
 
+/// Every gradient method of this build (SQP, PGM, SLSQP, and IPOPT with
+/// its feature) converges from POST's rates and from the cold start to
+/// within 0.01 m/s of the best point any of them reports, within the
+/// tolerances. PGM along the plain projected gradient stopped by POST's
+/// rule 0.012 and 0.011 m/s below it.
+#[test]
+fn every_gradient_method_ends_within_a_hundredth_of_the_best() {
+    for (start, nlp) in [("POST's rates", shuttle()), ("cold start", cold_start())] {
+        let sols: Vec<_> = Method::ALL
+            .into_iter()
+            .filter(|m| *m != Method::Cobyla && m.unavailable().is_none())
+            .map(|m| (m, common::solve_converged(&nlp, m)))
+            .collect();
+        assert!(sols.len() >= 3);
+        let best = sols
+            .iter()
+            .map(|(_, s)| s.objective)
+            .fold(f64::MIN, f64::max);
+        for (m, s) in &sols {
+            assert!(
+                s.max_violation <= 1.0,
+                "{start}: {} violation {}",
+                m.name(),
+                s.max_violation
+            );
+            assert!(
+                best - s.objective <= 0.01,
+                "{start}: {} ends at {:.4} m/s, {:.4} below the best {best:.4}",
+                m.name(),
+                s.objective,
+                best - s.objective
+            );
+            println!(
+                "{start}: {} {} iterations, {} simulations, {:.4} m/s",
+                m.name(),
+                s.iterations,
+                s.evaluations,
+                s.objective
+            );
+        }
+    }
+}
+
 /// The shuttle with both targets a hundred times tighter (altitude within
 /// 5 mm, flight-path angle within 5e-6 deg). The optimization step then
 /// leaves the constraint surface by far more than the tolerance, and PGM,

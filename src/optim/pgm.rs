@@ -6,10 +6,16 @@
 //!    variables on a bound the descent direction pushes against are held
 //!    (projection and correction act on the others only);
 //! 2. correction Δu_c = −Pᵀ(PPᵀ)⁻¹ĉ (minimum-norm Newton step);
-//! 3. optimization Δu_o = −K (I − Pᵀ(PPᵀ)⁻¹P) g, K from the desired cost
-//!    change Δφ_d = K‖g_p‖² (POST's "desired change in cost");
+//! 3. optimization Δu_o = K d along the projected gradient d = −g_p =
+//!    −(I − Pᵀ(PPᵀ)⁻¹P) g, or, while the point is feasible and the active
+//!    and held sets are those of the last step taken, along the projected
+//!    conjugate gradient d = −g_p + β Π d_prev (Polak–Ribière+, Π the same
+//!    projection, restarted after as many steps as there are free
+//!    dimensions or when d is not clearly downhill); K from the desired cost
+//!    change Δφ_d = −K gᵀd (POST's "desired change in cost");
 //! 4. a one-dimensional search on α in u + Δu_c + αΔu_o (α ∈ {0, ½, 1, 2} and
-//!    the minimum of a quadratic through them) picks, from a feasible point,
+//!    the minimum of a quadratic through them, up to 8: a conjugate
+//!    direction down a valley often wants a longer step) picks, from a feasible point,
 //!    the lowest corrected cost (f − λᵀĉ over the active set: the cost once
 //!    the next correction has taken the point onto the constraints) whose
 //!    violation does not exceed the correction-only point's or two
@@ -28,10 +34,15 @@
 //!    the correction alone can be simulated (it flies too far), the whole
 //!    step is shortened to ½, ¼ or ⅛ until one can.
 //!
-//! Choices where docs/pgm.md leaves room: Δφ_d starts at 1e-3 of the scaled cost
+//! Choices where docs/pgm.md leaves room: the conjugate direction of step 3,
+//! still first-order and still on the linearized constraints (PΔu_o = 0):
+//! steepest descent zig-zags along a narrow curved valley (the shuttle's
+//! pitch rates) with ever smaller steps until POST's rule stops it; Δφ_d
+//! starts at 1e-3 of the scaled cost
 //! and follows the achieved change of the corrected cost (×1.5, at most
-//! 10×/iteration; ×¼ when none; held while the point is infeasible, where
-//! trials are chosen for feasibility); the merit
+//! 10×/iteration; ×¼ when none or when the step was refused, whose gain is
+//! only what the correction hands back; held while the point is
+//! infeasible, where trials are chosen for feasibility); the merit
 //! of step 4 is a filter (cost subject to no worse violation) rather than a
 //! fixed-weight penalty, which needs no weights and keeps POST's intent that
 //! the optimization step not disturb the constraints. Converged when all
@@ -74,6 +85,20 @@ pub(crate) struct Pgm {
     w_inv_sqrt: Vec<f64>,
     /// The last positive change of the corrected cost.
     last_gain: f64,
+    /// The conjugate-gradient memory of the last step taken (ũ).
+    cg: Option<Conjugate>,
+}
+
+/// What the next iteration's conjugate direction is built from: the
+/// optimization direction and the projected gradient of the iteration that
+/// took it, and the set it was projected on (a change restarts).
+#[derive(Clone)]
+struct Conjugate {
+    dir: Vec<f64>,
+    gp: Vec<f64>,
+    active: Vec<usize>,
+    held: Vec<bool>,
+    steps: usize,
 }
 
 impl Pgm {
@@ -89,6 +114,7 @@ impl Pgm {
             last_step: 0.0,
             w_inv_sqrt: vec![1.0; n],
             last_gain: 0.0,
+            cg: None,
         }
     }
 }
@@ -128,7 +154,13 @@ impl Solver for Pgm {
             g[j] *= w;
             sens.jac.iter_mut().for_each(|row| row[j] *= w);
         }
-        let (active, p, lam, gp) = projection(&st.sc, &xh, &e, &g, &sens.jac);
+        let Projection {
+            active,
+            held,
+            p,
+            lam,
+            gp,
+        } = projection(&st.sc, &xh, &e, &g, &sens.jac);
         let c_act: Vec<f64> = active.iter().map(|&i| e.c[i]).collect();
         let du_c = min_norm_correction(n, &p, &c_act);
         // The cost corrected to first order for the active constraints'
@@ -188,11 +220,24 @@ impl Solver for Pgm {
         // freedom left) gives no optimization step, and no trials of one.
         let gp2 = dot(&gp, &gp);
         let no_freedom = gp2.sqrt() <= 1e-8 * norm_inf(&g).max(1e-300);
+        let free = held
+            .iter()
+            .filter(|h| !**h)
+            .count()
+            .saturating_sub(active.len());
+        let dir = conjugate_direction(self.cg.as_ref(), &gp, &active, &held, &p, free)
+            .filter(|_| viol <= 1.0);
+        let (dir, steps) = match dir {
+            Some((d, s)) => (d, s),
+            None => (gp.iter().map(|v| -v).collect(), 0),
+        };
+        // Δφ_d = K (−gᵀd); along the projected gradient −gᵀd = ‖g_p‖².
+        let slope = -dot(&gp, &dir);
         let du_o: Vec<f64> = if no_freedom {
             vec![0.0; n]
         } else {
-            let kk = desired / gp2;
-            gp.iter().map(|v| -kk * v).collect()
+            let kk = desired / slope;
+            dir.iter().map(|v| kk * v).collect()
         };
         // Back from ũ to û.
         let du_c: Vec<f64> = du_c.iter().zip(&w_inv_sqrt).map(|(d, w)| d * w).collect();
@@ -269,7 +314,7 @@ impl Solver for Pgm {
             let (f0, f1, f2) = (tried[0].2.f, tried[2].2.f, tried[3].2.f);
             let curv = f2 - 2.0 * f1 + f0;
             if curv > 0.0 {
-                let a = (0.5 * (3.0 * f0 - 4.0 * f1 + f2) / curv).clamp(0.0, 4.0);
+                let a = (0.5 * (3.0 * f0 - 4.0 * f1 + f2) / curv).clamp(0.0, 8.0);
                 if ![0.0, 0.5, 1.0, 2.0].contains(&a) {
                     attempt(a, st, &mut tried);
                 }
@@ -362,9 +407,11 @@ impl Solver for Pgm {
             last_gain = change;
         }
         // Off the constraints the trials are chosen for feasibility, and the
-        // corrected cost says nothing of the step's size: keep it.
+        // corrected cost says nothing of the step's size: keep it. A refused
+        // step (the correction alone taken) gains only what the correction
+        // hands back, nothing the optimization step could do: it shrinks.
         if !infeasible {
-            desired = if change > 0.0 {
+            desired = if change > 0.0 && alpha > 0.0 {
                 (1.5 * change).min(10.0 * desired)
             } else {
                 0.25 * desired
@@ -379,6 +426,13 @@ impl Solver for Pgm {
             );
         }
         last_step = norm_inf(&xt.iter().zip(&xh).map(|(a, b)| a - b).collect::<Vec<_>>());
+        self.cg = (alpha > 0.0 && !no_freedom && !infeasible).then(|| Conjugate {
+            dir,
+            gp,
+            active,
+            held,
+            steps: steps + 1,
+        });
         self.x = xt;
         self.e = et;
         self.desired = desired;
@@ -421,17 +475,23 @@ fn variable_weights(
     Some(floored.iter().map(|v| (mean / v).sqrt()).collect())
 }
 
-/// The active set by Rosen's rule, its rows P, the projection
-/// coefficients λ = (PPᵀ)⁻¹P g and the projected gradient g_p, with the
-/// variables held on a bound masked out of all of them (weighted
-/// derivatives `g`, `jac`).
-fn projection(
-    sc: &Scaled,
-    xh: &[f64],
-    e: &Eval,
-    g: &[f64],
-    jac: &[Vec<f64>],
-) -> (Vec<usize>, Vec<Vec<f64>>, Vec<f64>, Vec<f64>) {
+/// One iteration's projection (weighted derivatives).
+struct Projection {
+    /// The active constraints by Rosen's rule.
+    active: Vec<usize>,
+    /// The variables held on a bound (masked out of all that follows).
+    held: Vec<bool>,
+    /// The active rows P.
+    p: Vec<Vec<f64>>,
+    /// The projection coefficients λ = (PPᵀ)⁻¹P g.
+    lam: Vec<f64>,
+    /// The projected gradient g_p.
+    gp: Vec<f64>,
+}
+
+/// The active set by Rosen's rule and the projection on it, with the
+/// variables held on a bound masked out (weighted derivatives `g`, `jac`).
+fn projection(sc: &Scaled, xh: &[f64], e: &Eval, g: &[f64], jac: &[Vec<f64>]) -> Projection {
     // Variables on a bound that the descent direction pushes against are
     // held: they join the active set as bound rows, so the projection
     // and the correction leave them where they are and the step stays
@@ -492,12 +552,54 @@ fn projection(
             })
             .collect();
         if inward.is_empty() {
-            return (active, p, lam, gp);
+            return Projection {
+                active,
+                held,
+                p,
+                lam,
+                gp,
+            };
         }
         for j in inward {
             held[j] = false;
         }
     }
+}
+
+/// The projected Polak–Ribière (PR+) direction −g_p + β Π d_prev, with Π
+/// the projection on the current active rows' null space, and how many
+/// conjugate steps it continues; None (a restart along −g_p) when there is
+/// no last step, the active or held set changed, the free dimensions are
+/// used up, β is not positive, or the direction is not clearly downhill.
+fn conjugate_direction(
+    cg: Option<&Conjugate>,
+    gp: &[f64],
+    active: &[usize],
+    held: &[bool],
+    p: &[Vec<f64>],
+    free: usize,
+) -> Option<(Vec<f64>, usize)> {
+    let cg = cg?;
+    if cg.active != active || cg.held != held || cg.steps >= free.max(1) {
+        return None;
+    }
+    let prev2 = dot(&cg.gp, &cg.gp);
+    let beta = (dot(gp, gp) - dot(gp, &cg.gp)) / prev2;
+    if !(beta > 0.0 && beta.is_finite()) {
+        return None;
+    }
+    let mut d: Vec<f64> = cg.dir.iter().map(|v| beta * v).collect();
+    let y = solve_ppt(p, &p.iter().map(|r| dot(r, &d)).collect::<Vec<_>>());
+    for (r, yi) in p.iter().zip(&y) {
+        for (dj, v) in d.iter_mut().zip(r) {
+            *dj -= yi * v;
+        }
+    }
+    for (dj, g) in d.iter_mut().zip(gp) {
+        *dj -= g;
+    }
+    let downhill = -dot(gp, &d);
+    (downhill >= 0.2 * dot(gp, gp).sqrt() * dot(&d, &d).sqrt()).then_some((d, cg.steps))
 }
 
 /// Active rows P and multipliers λ = (PPᵀ)⁻¹P g.
@@ -534,4 +636,53 @@ fn solve_ppt(p: &[Vec<f64>], r: &[f64]) -> Vec<f64> {
     let rhs = Mat::<f64>::from_fn(m, 1, |i, _| r[i]);
     let y = a.full_piv_lu().solve(&rhs);
     (0..m).map(|i| y[(i, 0)]).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn memory(dir: Vec<f64>, gp: Vec<f64>) -> Conjugate {
+        Conjugate {
+            dir,
+            gp,
+            active: vec![0],
+            held: vec![false; 3],
+            steps: 1,
+        }
+    }
+
+    #[test]
+    fn the_conjugate_direction_stays_on_the_constraints_and_goes_downhill() {
+        // One active row x0 + x1 + x2; last step along −g_p,prev.
+        let p = vec![vec![1.0, 1.0, 1.0]];
+        let cg = memory(vec![-1.0, 1.0, 0.0], vec![1.0, -1.0, 0.0]);
+        let gp = [0.5, 0.5, -1.0];
+        let (d, steps) = conjugate_direction(Some(&cg), &gp, &[0], &[false; 3], &p, 2).unwrap();
+        assert_eq!(steps, 1);
+        // β = (‖g_p‖² − g_p·g_p,prev)/‖g_p,prev‖² = (1.5 − 0)/2 = 0.75.
+        let expect = [-0.5 - 0.75, -0.5 + 0.75, 1.0];
+        for (a, b) in d.iter().zip(expect) {
+            assert!((a - b).abs() < 1e-12, "{d:?}");
+        }
+        assert!(dot(&p[0], &d).abs() < 1e-12);
+        assert!(dot(&gp, &d) < 0.0);
+    }
+
+    #[test]
+    fn the_conjugate_direction_restarts() {
+        let p = vec![vec![1.0, 1.0, 1.0]];
+        let cg = memory(vec![-1.0, 1.0, 0.0], vec![1.0, -1.0, 0.0]);
+        let gp = [0.5, 0.5, -1.0];
+        let held = [false; 3];
+        // No memory, another active set, a held variable, the free
+        // dimensions used up, β ≤ 0 (the gradient came back).
+        assert!(conjugate_direction(None, &gp, &[0], &held, &p, 2).is_none());
+        assert!(conjugate_direction(Some(&cg), &gp, &[1], &held, &p, 2).is_none());
+        let one_held = [true, false, false];
+        assert!(conjugate_direction(Some(&cg), &gp, &[0], &one_held, &p, 2).is_none());
+        assert!(conjugate_direction(Some(&cg), &gp, &[0], &held, &p, 1).is_none());
+        let back = [1.0, -1.0, 0.0];
+        assert!(conjugate_direction(Some(&cg), &back, &[0], &held, &p, 2).is_none());
+    }
 }
