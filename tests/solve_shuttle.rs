@@ -175,9 +175,9 @@ fn every_gradient_method_ends_within_a_hundredth_of_the_best() {
 /// leaves the constraint surface by far more than the tolerance, and PGM,
 /// with one restoring correction per trial, refused every step and stopped
 /// by POST's rule at 7,880.21 m/s, 3 m/s short. Restored by repeated
-/// corrections it ends within 0.02 m/s of SQP's optimum at the file's
-/// tolerances (SLSQP on the tight problem: 7,883.3109; the tolerance band's
-/// worth at the file's tolerances is below 0.01 m/s).
+/// corrections it ends within 0.005 m/s of SQP's optimum at the file's
+/// tolerances (measured 0.0012; SLSQP on the tight problem: 7,883.3109; the
+/// tolerance band's worth at the file's tolerances is below 0.01 m/s).
 #[test]
 fn pgm_holds_tight_tolerances() {
     let text = std::fs::read_to_string(common::repo("problems/shuttle_ascent.toml")).unwrap();
@@ -193,7 +193,7 @@ fn pgm_holds_tight_tolerances() {
     let pgm = common::solve_converged(&nlp, Method::Pgm);
     assert!(pgm.max_violation <= 1.0, "violation {}", pgm.max_violation);
     assert!(
-        (pgm.objective - sqp.objective).abs() < 0.02,
+        (pgm.objective - sqp.objective).abs() < 0.005,
         "pgm {} vs sqp {}",
         pgm.objective,
         sqp.objective

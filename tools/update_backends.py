@@ -37,9 +37,10 @@ problems (no objective) show the scaled change ½‖Δu‖². Made by
   nearly the fewest simulations, and is the one that copes with the
   CADAC SSTO's tight, curved targets (70 simulations; IPOPT 524, SLSQP
   runs out of iterations).
-- **pgm**: POST's projected-gradient method (PGM.md). First-order: 5 to 10
-  times SQP's simulations on these problems, but it never needs a Hessian
-  and it is the method POST users know.
+- **pgm**: POST's projected-gradient method (PGM.md), its steps along
+  projected conjugate gradients while the active set stays. First-order:
+  1.4 to 8 times SQP's simulations on these problems, but it never needs a
+  Hessian and it is the method POST users know.
 - **slsqp**: Kraft's SLSQP (the algorithm behind scipy's), the pure-Rust
   crate `slsqp` (MIT). On small, mildly nonlinear problems it takes the
   fewest simulations (the example, the gravity turn, Falcon 9, the shuttle
@@ -59,11 +60,11 @@ problems (no objective) show the scaled change ½‖Δu‖². Made by
   and three to four times SQP's on the shuttle; it is the solver trajectory
   people trust most, and the one that scales to large problems.
 
-On the shuttle SQP, SLSQP and IPOPT end within 0.0025 m/s of the best
-objective (SLSQP's 7,883.3124, which spends almost all of a tolerance);
-PGM, first-order, ends 0.012 m/s below it from POST's rates and from the
-cold start (0.010 below the optimum on the constraint surface, 7,883.3109,
-which SLSQP reaches with tolerances a hundred times tighter).
+On the shuttle every gradient method ends within 0.006 m/s of the best
+objective (SLSQP's 7,883.3124 from POST's rates, which spends almost all of
+a tolerance; the optimum on the constraint surface is 7,883.3109, which
+SLSQP reaches with tolerances a hundred times tighter): PGM 0.001 below it
+from POST's rates and 0.006 from the cold start.
 
 """
 
