@@ -1,10 +1,10 @@
 //! Optimization speed on the shuttle ascent: one black-box evaluation at a
-//! new point (patch the built problem, fly) and the whole SQP solve from the
-//! POST pitch rates (the Jacobian alone: `benches/jacobian.rs`).
+//! new point (patch the built problem, fly) and the whole SQP and PGM solves
+//! from the POST pitch rates (the Jacobian alone: `benches/jacobian.rs`).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use post_opt::nlp::SimNlp;
-use post_opt::optim::{self, Nlp};
+use post_opt::optim::{self, Method, Nlp};
 
 fn bench(c: &mut Criterion) {
     let path =
@@ -25,6 +25,13 @@ fn bench(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("shuttle_sqp", |b| {
         b.iter(|| optim::solve(&nlp, &nlp.settings, &mut |_| {}))
+    });
+    let pgm = optim::Settings {
+        method: Method::Pgm,
+        ..nlp.settings.clone()
+    };
+    group.bench_function("shuttle_pgm", |b| {
+        b.iter(|| optim::solve(&nlp, &pgm, &mut |_| {}))
     });
     group.finish();
 }

@@ -10,11 +10,12 @@
 //!
 //! `simulate` flies the shuttle ascent once (after one untimed flight that
 //! warms nothing but keeps the count comparable with the README's);
-//! `solve` runs the shuttle's SQP solve from POST's pitch rates. Subtract
-//! the `setup` count (parse and build only) to get the workload alone.
+//! `solve` runs the shuttle's SQP solve from POST's pitch rates, `pgm` its
+//! PGM solve. Subtract the `setup` count (parse and build only) to get the
+//! workload alone.
 
 use post_opt::nlp::SimNlp;
-use post_opt::optim::{self, Nlp};
+use post_opt::optim::{self, Method, Nlp};
 use post_opt::problem::build::parse_toml;
 use post_opt::{RunOptions, Simulator};
 
@@ -31,9 +32,13 @@ fn main() {
             let run = sim.run(RunOptions::default()).expect("run");
             println!("evaluations: {}", run.evaluations);
         }
-        "solve" => {
+        "solve" | "pgm" => {
             let nlp = SimNlp::from_path(&path).expect("optimize");
-            let sol = optim::solve(&nlp, &nlp.settings, &mut |_| {});
+            let mut settings = nlp.settings.clone();
+            if what == "pgm" {
+                settings.method = Method::Pgm;
+            }
+            let sol = optim::solve(&nlp, &settings, &mut |_| {});
             println!(
                 "{} {:.6} {} {} ({} variables)",
                 sol.status.name(),
@@ -44,7 +49,7 @@ fn main() {
             );
         }
         other => {
-            eprintln!("unknown workload '{other}' (setup, simulate, solve)");
+            eprintln!("unknown workload '{other}' (setup, simulate, solve, pgm)");
             std::process::exit(2);
         }
     }
