@@ -258,3 +258,35 @@ fn a_file_naming_ipopt_is_refused_only_where_ipopt_would_run() {
         }
     }
 }
+
+/// A target out of reach: the reported point is the least violated one
+/// flown, and the summary says that none met the constraints.
+#[test]
+fn an_unreachable_target_reports_the_least_violated_point() {
+    let text = std::fs::read_to_string(common::repo("docs/example.toml")).unwrap();
+    let far = text.replace("target = 200000.0", "target = 9000000.0");
+    assert_ne!(far, text);
+    let path = tmp("unreachable.toml");
+    std::fs::write(&path, far).unwrap();
+    let out = post_opt().arg("solve").arg(&path).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("status: infeasible"), "{stdout}");
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("reported point:"))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(
+        line.contains("nothing flown met the constraints: it is the least violated, ")
+            && line.ends_with(" tolerances off"),
+        "{line}"
+    );
+    // Millions of tolerances: the target lies thousands of kilometres above
+    // any burnout, its tolerance 1 m.
+    let off: f64 = line
+        .rsplit(", ")
+        .next()
+        .and_then(|s| s.strip_suffix(" tolerances off"))
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("{line}"));
+    assert!(off > 1e6 && off < 9e6, "{off}");
+}

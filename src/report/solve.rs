@@ -36,6 +36,15 @@ pub fn table_number(x: f64) -> String {
     }
 }
 
+/// A violation in tolerances, to three figures.
+fn fmt_tolerances(v: f64) -> String {
+    if v < 1e4 {
+        format!("{v:.3}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
 /// Variables before/after, constraints with target and value, the objective.
 pub fn result_table(r: &SolveRecord) -> String {
     let mut s = format!("status: {} ({})\n", r.status.name(), r.message);
@@ -44,7 +53,15 @@ pub fn result_table(r: &SolveRecord) -> String {
         r.iterations, r.simulations
     );
     if let Some(p) = &r.reported_point {
-        s += &format!("reported point: {}\n", p.describe());
+        s += &format!("reported point: {}", p.describe());
+        // Nothing flown met the constraints: "best" is the least violated.
+        if r.max_constraint_violation > 1.0 {
+            s += &format!(
+                "; nothing flown met the constraints: it is the least violated, {} tolerances off",
+                fmt_tolerances(r.max_constraint_violation)
+            );
+        }
+        s += "\n";
     }
     s += "\n";
     // Names get at least 48 columns, and as many as the longest needs.
