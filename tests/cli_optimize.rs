@@ -290,3 +290,15 @@ fn an_unreachable_target_reports_the_least_violated_point() {
         .unwrap_or_else(|| panic!("{line}"));
     assert!(off > 1e6 && off < 9e6, "{off}");
 }
+
+/// A start that cannot be flown has no violation to report: the summary
+/// does not call it the least violated point.
+#[test]
+fn an_unflyable_start_is_not_called_the_least_violated() {
+    let path = tmp("diving.toml");
+    std::fs::write(&path, common::diving_shuttle_text()).unwrap();
+    let out = post_opt().arg("solve").arg(&path).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("status: simulation_failed"), "{stdout}");
+    assert!(!stdout.contains("least violated"), "{stdout}");
+}

@@ -509,7 +509,7 @@ fn pgm_solves_hock_schittkowski_71() {
 }
 
 /// min ½ xᵀAx − bᵀx s.t. Σx = 1, A = H diag(1, 10, 100, 1000) H with H the
-/// Householder reflection of (1, 2, 3, 4): a narrow valley at 45° to every
+/// Householder reflection of (1, 2, 3, 4): a narrow valley oblique to every
 /// axis, which no diagonal weighting straightens. x* and f* from the KKT
 /// system solved by numpy.
 fn rotated_valley() -> Analytic {

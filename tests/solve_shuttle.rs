@@ -107,7 +107,8 @@ fn results_do_not_depend_on_the_thread_count() {
 }
 
 /// PGM (POST's method) from POST's pitch rates converges to within 0.5 m/s
-/// of the SQP optimum (the acceptance), and SQP's is no worse.
+/// of the SQP optimum (the acceptance), and SQP's is within 1e-3
+/// m/s of it or better.
 #[test]
 fn pgm_converges_near_the_sqp_optimum() {
     let nlp = shuttle();

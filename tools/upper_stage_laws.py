@@ -29,9 +29,10 @@ def polynomial(reference, c0, c1, terms):
     return law, "".join(variable(f"c{k}", typical[k]) for k in range(terms))
 
 
-# (label, coefficients, law, variables); the polynomial laws start from the
-# tangent law's angle and rate at the phase start: atan(0.25) = 14.0° above
-# the horizon, −0.0009 / (1 + 0.25²) rad/s = −0.049°/s.
+# (label, coefficients, law, variables). The launch-frame laws start at
+# −75° and −0.1°/s; the local-horizon ones at the tangent law's angle at the
+# phase start, atan(0.25) = 14.0°, and its rate in the horizon fixed there,
+# −0.0009 / (1 + 0.25²) rad/s = −0.049°/s.
 LAWS = [
     ("linear tangent, tan θ = a + b·t (the file)", 2, LAW, VARS),
     ("bilinear tangent, (a + b·t)/(1 + d·t)", 3,
@@ -47,7 +48,10 @@ LAWS = [
 def solve(exe, path, method):
     r = subprocess.run([exe, "solve", str(path), "--json", "--method", method],
                        capture_output=True, text=True)
-    d = json.loads(r.stdout)
+    try:
+        d = json.loads(r.stdout)
+    except json.JSONDecodeError:
+        sys.exit(f"{path} {method}: exit {r.returncode}: {r.stderr.strip()}")
     if d["status"] != "converged":
         sys.exit(f"{path} {method}: {d['status']}: {d['message']}")
     return d

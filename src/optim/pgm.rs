@@ -14,7 +14,7 @@
 //!    dimensions or when d is not clearly downhill); K from the desired cost
 //!    change Δφ_d = −K gᵀd (POST's "desired change in cost");
 //! 4. a one-dimensional search on α in u + Δu_c + αΔu_o (α ∈ {0, ½, 1, 2} and
-//!    the minimum of a quadratic through them, up to 8: a conjugate
+//!    the minimum of the quadratic through α = 0, 1, 2, up to 8: a conjugate
 //!    direction down a valley often wants a longer step) picks, from a feasible point,
 //!    the lowest corrected cost (f − λᵀĉ over the active set: the cost once
 //!    the next correction has taken the point onto the constraints) whose
@@ -403,7 +403,7 @@ impl Solver for Pgm {
         } else {
             st.moving();
         }
-        if change > 0.0 {
+        if change > 0.0 && alpha > 0.0 {
             last_gain = change;
         }
         // Off the constraints the trials are chosen for feasibility, and the
@@ -684,5 +684,9 @@ mod tests {
         assert!(conjugate_direction(Some(&cg), &gp, &[0], &held, &p, 1).is_none());
         let back = [1.0, -1.0, 0.0];
         assert!(conjugate_direction(Some(&cg), &back, &[0], &held, &p, 2).is_none());
+        // β = 75: the old direction swamps −g_p, and d is nearly
+        // perpendicular to it (cosine 0.01).
+        let small = memory(vec![-1.0, 1.0, 0.0], vec![0.1, -0.1, 0.0]);
+        assert!(conjugate_direction(Some(&small), &gp, &[0], &held, &p, 2).is_none());
     }
 }

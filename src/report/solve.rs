@@ -54,8 +54,9 @@ pub fn result_table(r: &SolveRecord) -> String {
     );
     if let Some(p) = &r.reported_point {
         s += &format!("reported point: {}", p.describe());
-        // Nothing flown met the constraints: "best" is the least violated.
-        if r.max_constraint_violation > 1.0 {
+        // Nothing flown met the constraints: "best" is the least violated
+        // (infinite when not even the start could be flown).
+        if r.max_constraint_violation > 1.0 && r.max_constraint_violation.is_finite() {
             s += &format!(
                 "; nothing flown met the constraints: it is the least violated, {} tolerances off",
                 fmt_tolerances(r.max_constraint_violation)
