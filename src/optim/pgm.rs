@@ -15,8 +15,8 @@
 //!    change Δφ_d = −K gᵀd (POST's "desired change in cost");
 //! 4. a one-dimensional search on α in u + Δu_c + αΔu_o (α ∈ {0, ½, 1, 2} and
 //!    the minimum of the quadratic through α = 0, 1, 2, up to 8: a conjugate
-//!    direction down a valley often wants a longer step) picks, from a feasible point,
-//!    the lowest corrected cost (f − λᵀĉ over the active set: the cost once
+//!    direction down a valley often wants a longer step) picks, from a
+//!    feasible point, the lowest corrected cost (f − λᵀĉ over the active set: the cost once
 //!    the next correction has taken the point onto the constraints) whose
 //!    violation does not exceed the correction-only point's or two
 //!    tolerances; from an infeasible one the least violated
@@ -38,8 +38,7 @@
 //! still first-order and still on the linearized constraints (PΔu_o = 0):
 //! steepest descent zig-zags along a narrow curved valley (the shuttle's
 //! pitch rates) with ever smaller steps until POST's rule stops it; Δφ_d
-//! starts at 1e-3 of the scaled cost
-//! and follows the achieved change of the corrected cost (×1.5, at most
+//! starts at 1e-3 of the scaled cost and follows the achieved change of the corrected cost (×1.5, at most
 //! 10×/iteration; ×¼ when none or when the step was refused, whose gain is
 //! only what the correction hands back; held while the point is
 //! infeasible, where trials are chosen for feasibility); the merit
@@ -231,7 +230,8 @@ impl Solver for Pgm {
             Some((d, s)) => (d, s),
             None => (gp.iter().map(|v| -v).collect(), 0),
         };
-        // Δφ_d = K (−gᵀd); along the projected gradient −gᵀd = ‖g_p‖².
+        // Δφ_d = K (−gᵀd), and −gᵀd = −g_pᵀd with d in P's null space
+        // (‖g_p‖² along the projected gradient).
         let slope = -dot(&gp, &dir);
         let du_o: Vec<f64> = if no_freedom {
             vec![0.0; n]
