@@ -549,21 +549,12 @@ fn pgm_follows_a_narrow_valley() {
         -0.341_721_481_481_481_46,
         -0.399_186_666_666_666_2,
     ];
+    let f_star = 1.815_867_037_037_066_6;
     let sol = optim::solve(&rotated_valley(), &settings(Method::Pgm), &mut |_| {});
-    assert_optimum(
-        "valley PGM",
-        &sol,
-        (&x_star, 1.815_867_037_037_066_6),
-        (1e-4, 1e-8),
-    );
+    assert_optimum("valley PGM", &sol, (&x_star, f_star), (1e-4, 1e-8));
     assert!(sol.iterations <= 50, "{} iterations", sol.iterations);
     let sol = optim::solve(&rotated_valley(), &settings(Method::Sqp), &mut |_| {});
-    assert_optimum(
-        "valley SQP",
-        &sol,
-        (&x_star, 1.815_867_037_037_066_6),
-        (1e-5, 1e-9),
-    );
+    assert_optimum("valley SQP", &sol, (&x_star, f_star), (1e-5, 1e-9));
 }
 
 #[test]
